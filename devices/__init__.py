@@ -1,0 +1,1 @@
+"""Hardware drivers, virtual firmwares and the ``Rig`` protocol shared by every rig."""

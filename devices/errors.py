@@ -1,0 +1,54 @@
+"""The one exception tree of sns-grasper's hardware and rig layer.
+
+Everything a driver, a virtual firmware or a rig raises derives from ``DeviceError``::
+
+    DeviceError
+    ├── NotConnected          operation on a closed or never-opened device
+    ├── DeviceTimeout         no answer within the command's deadline
+    ├── ProtocolError         bytes that do not parse, resend storms, unexpected replies
+    │   └── BoardReset        the board printed ``start`` mid-session (it rebooted)
+    ├── SafetyLimitExceeded   a command outside the configured workspace, speed or pressure
+    ├── DeviceHalted          the firmware halted (M112 / ``Error:Printer halted``)
+    └── PreparationFailed     jaw preparation did not settle within tolerance in time
+
+``ConfigurationError`` (also a ``ValueError``) is raised for inconsistent settings before
+anything is sent.
+"""
+
+from __future__ import annotations
+
+
+class DeviceError(Exception):
+    """Base of every error raised by a device, driver or rig."""
+
+
+class NotConnected(DeviceError):
+    """The device is not connected (never opened, closed, or unplugged)."""
+
+
+class DeviceTimeout(DeviceError):
+    """The device did not answer within the command's deadline."""
+
+
+class ProtocolError(DeviceError):
+    """The device answered with bytes the protocol does not allow."""
+
+
+class BoardReset(ProtocolError):
+    """The controller board rebooted mid-session; any running trial must abort."""
+
+
+class SafetyLimitExceeded(DeviceError):
+    """A command fell outside the configured safety limits and was not sent."""
+
+
+class DeviceHalted(DeviceError):
+    """The firmware is halted (emergency stop) and needs a reset."""
+
+
+class PreparationFailed(DeviceError):
+    """A preparation step (e.g. inflating the jaws to 1 psig) did not settle in time."""
+
+
+class ConfigurationError(DeviceError, ValueError):
+    """Settings are inconsistent (e.g. workspace minimum above its maximum)."""
