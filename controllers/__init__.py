@@ -1,0 +1,25 @@
+"""SNS controllers: non-spiking neurons (Eqs. 1, 3-6) and the trained grasper network.
+
+This package imports nothing of the project. Its public API:
+
+- ``controllers.sns.SNSNetwork``: a generic SNS from conductances (numpy; ``.to_torch()``)
+- ``GrasperController`` / ``BatchedGrasperController``: the grasper controller of
+  docs/controller.md with its shipped trained weights
+- ``controllers.errors``: the package's exception tree
+"""
+
+from controllers.batched import BatchedGrasperController
+from controllers.errors import ControllerError, ObservationError, ParameterError, WeightsError
+from controllers.grasper import PHASE_NAMES, ControllerInput, GrasperController, MotorCommand
+
+__all__ = [
+    "PHASE_NAMES",
+    "BatchedGrasperController",
+    "ControllerError",
+    "ControllerInput",
+    "GrasperController",
+    "MotorCommand",
+    "ObservationError",
+    "ParameterError",
+    "WeightsError",
+]

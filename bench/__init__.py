@@ -1,0 +1,1 @@
+"""Benchmarks: one script per area, runnable as ``python -m bench.<name>``."""

@@ -1,0 +1,157 @@
+"""Plain-numpy reference of what every grasper layer must output (the training labels).
+
+This is the specification of docs/controller.md written directly (Chebyshev distances,
+thresholds, phase logic, motor equations), independent of any conductance. Each
+``*_targets`` function takes the layer's inputs by name and returns its desired
+activities in the layer's neuron order; ``reference_step`` applies the whole
+specification to raw readings for end-to-end checks of an assembled network.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.encoding import (
+    JAW_MAX_MM,
+    POSITION_ORIGIN,
+    POSITION_SPAN_M,
+    READINGS,
+    Thresholds,
+    encode,
+)
+from controllers.grasper_design import AXES, EXIT_LITERAL, INTER_SOURCES, MOTOR_TAU_S, PHASES
+
+FloatArray = NDArray[np.float64]
+Columns = dict[str, FloatArray]
+
+
+def _point(r: Columns, who: str) -> FloatArray:
+    return np.stack([r[f"{a}_{who}"] for a in AXES], axis=-1)
+
+
+def receptor_targets(r: Columns, th: Thresholds) -> Columns:
+    """Per-axis, per-sign threshold crossings of raw readings (metres, newtons)."""
+    g, out = _point(r, "g"), {}
+    lift = np.array([0.0, 0.0, th.hover_m])
+    for p, who in (("obj", "o"), ("tar", "t")):
+        diff = g - _point(r, who)
+        for lvl, dist in (("far", th.th1_m), ("away", th.th2_m)):
+            for k, a in enumerate(AXES):
+                out[f"{p}_{a}+_{lvl}"] = (diff[..., k] > dist).astype(float)
+                out[f"{p}_{a}-_{lvl}"] = (-diff[..., k] > dist).astype(float)
+        dz = (diff - lift)[..., 2]
+        name = "lift" if p == "obj" else "ret"
+        out[f"{name}_z+_away"] = (dz > th.th2_m).astype(float)
+        out[f"{name}_z-_away"] = (-dz > th.th2_m).astype(float)
+    for k in (1, 2, 3):
+        out[f"F{k}_grip"] = (r[f"F{k}"] > th.grip_n).astype(float)
+    out["F_contact"] = (r["F1"] + r["F2"] + r["F3"] >= th.release_n).astype(float)
+    return out
+
+
+def detector_targets(rec: Columns) -> Columns:
+    """OR of the axis crossings (Chebyshev distance above a threshold), grip AND, free NOT."""
+
+    def any_of(names: list[str]) -> FloatArray:
+        return (np.max(np.stack([rec[n] for n in names]), axis=0) > 0.5).astype(float)
+
+    both = [f"{a}{s}" for a in AXES for s in "+-"]
+    flat = [f"{a}{s}" for a in "xy" for s in "+-"]
+    return {
+        "obj_far": any_of([f"obj_{c}_far" for c in both]),
+        "obj_away": any_of([f"obj_{c}_away" for c in both]),
+        "lift_away": any_of([f"obj_{c}_away" for c in flat] + ["lift_z+_away", "lift_z-_away"]),
+        "tar_far": any_of([f"tar_{c}_far" for c in both]),
+        "tar_away": any_of([f"tar_{c}_away" for c in both]),
+        "ret_away": any_of([f"tar_{c}_away" for c in flat] + ["ret_z+_away", "ret_z-_away"]),
+        "grip": (np.min(np.stack([rec[f"F{k}_grip"] for k in (1, 2, 3)]), axis=0) > 0.5) * 1.0,
+        "free": (rec["F_contact"] < 0.5).astype(float),
+    }
+
+
+def transition_targets(cols: Columns) -> Columns:
+    """``<phase>_done``: the phase was active last step and its exit condition holds now."""
+    out = {}
+    for phase, (det, value) in zip(PHASES, EXIT_LITERAL, strict=True):
+        exit_now = (cols[det] > 0.5) == value
+        out[f"{phase}_done"] = ((cols[phase] > 0.5) & exit_now).astype(float)
+    return out
+
+
+def command_targets(cols: Columns) -> Columns:
+    """Next phase: entered when the predecessor is done, kept until the phase itself is."""
+    out = {}
+    for k, phase in enumerate(PHASES):
+        enter = cols[f"{PHASES[k - 1]}_done"] > 0.5 if k > 0 else False
+        stay = (cols[phase] > 0.5) & (cols[f"{phase}_done"] < 0.5)
+        out[phase] = (enter | stay).astype(float)
+    return out
+
+
+def inter_targets(cols: Columns) -> Columns:
+    out = {
+        name: (np.max(np.stack([cols[PHASES[k]] for k in ks]), axis=0) > 0.5).astype(float)
+        for name, ks in INTER_SOURCES.items()
+    }
+    out["dz_off"] = 1.0 - out["dz"]
+    out["jaw_off"] = 1.0 - out["Jaw"]
+    return out
+
+
+def gate_targets(cols: Columns) -> Columns:
+    """Relays in encoded units: the source's position while its gate is on, else 0."""
+    s = dict(zip(READINGS, np.moveaxis(encode(_readings(cols)), -1, 0), strict=True))
+    obj, tar = cols["Obj"] > 0.5, cols["Tar"] > 0.5
+    out = {}
+    for a in AXES:
+        for src, on, who in (("obj", obj, "o"), ("tar", tar, "t"), ("hold", ~obj & ~tar, "g")):
+            out[f"{a}_{src}"] = np.where(on, s[f"{a}_{who}"], 0.0)
+            out[f"{a}_{src}_bar"] = 1.0 - out[f"{a}_{src}"]
+    return out
+
+
+def motor_targets(cols: Columns, th: Thresholds) -> Columns:
+    """Steady-state motor activities: x_c = Obj x_o + Tar x_t + (1 - Obj - Tar) x_g, ..."""
+    s = dict(zip(READINGS, np.moveaxis(encode(_readings(cols)), -1, 0), strict=True))
+    obj, tar = (cols["Obj"] > 0.5) * 1.0, (cols["Tar"] > 0.5) * 1.0
+    out = {}
+    for a, motor in zip(AXES, ("x_c", "y_c", "z_c"), strict=True):
+        out[motor] = obj * s[f"{a}_o"] + tar * s[f"{a}_t"] + (1 - obj - tar) * s[f"{a}_g"]
+    out["z_c"] = out["z_c"] + (cols["dz"] > 0.5) * th.hover_m / POSITION_SPAN_M
+    out["Jaw_c"] = (cols["Jaw"] > 0.5) * 1.0
+    return out
+
+
+def motor_trajectory(target: FloatArray, start: FloatArray, steps: int, dt: float) -> FloatArray:
+    """Desired motor series (N, T, 4): a first-order lag with the tau of docs/controller.md."""
+    z = dt / (np.asarray(MOTOR_TAU_S) + dt)
+    out = np.empty((target.shape[0], steps, target.shape[1]))
+    h = start.copy()
+    for t in range(steps):
+        h = h + z * (target - h)
+        out[:, t] = h
+    return out
+
+
+def _readings(cols: Columns) -> FloatArray:
+    return np.stack([cols[name] for name in READINGS], axis=-1)
+
+
+def reference_step(
+    readings: FloatArray, phase: NDArray[np.int64], th: Thresholds
+) -> tuple[NDArray[np.int64], FloatArray]:
+    """The specification end to end: next phase (1..9) and steady commands (m, m, m, mm)."""
+    r = {name: readings[..., i] for i, name in enumerate(READINGS)}
+    det = detector_targets(receptor_targets(r, th))
+    prev = {p: (phase == k + 1) * 1.0 for k, p in enumerate(PHASES)}
+    done = transition_targets({**det, **prev})
+    cmd = command_targets({**prev, **done})
+    nxt = np.full(phase.shape, 9)
+    for k, p in enumerate(PHASES):
+        nxt = np.where(cmd[p] > 0.5, k + 1, nxt)
+    inter = inter_targets(cmd)
+    motor = motor_targets({**inter, **r}, th)
+    act = np.stack([motor[m] for m in ("x_c", "y_c", "z_c")], axis=-1)
+    pos = POSITION_ORIGIN + POSITION_SPAN_M * act
+    return nxt, np.concatenate([pos, motor["Jaw_c"][..., None] * JAW_MAX_MM], axis=-1)

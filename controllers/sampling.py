@@ -1,0 +1,104 @@
+"""Training and evaluation inputs for every grasper layer, over the whole workspace.
+
+Object and target are drawn anywhere on the 510 x 510 mm bed and at any height of the
+510 mm travel; the grasper either anywhere too or near one of the task's reference points
+(object, target, lift and retract points) so that every threshold is crossed often.
+Forces are uniform on 0..30 N or concentrated near F_grip and F_release. A layer's inputs
+are the specified outputs of the layers before it (teacher forcing), so the previous
+command activity is a one-hot phase (or none, phase IX).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.encoding import (
+    ENCODABLE_LOWER,
+    ENCODABLE_UPPER,
+    FORCE_SPAN_N,
+    READINGS,
+    WORKSPACE_LOWER,
+    WORKSPACE_UPPER,
+    Thresholds,
+    encode,
+)
+from controllers.grasper_design import PHASES
+from controllers.layer_targets import (
+    Columns,
+    command_targets,
+    detector_targets,
+    gate_targets,
+    inter_targets,
+    motor_targets,
+    receptor_targets,
+    transition_targets,
+)
+
+FloatArray = NDArray[np.float64]
+
+
+def sample_readings(n: int, rng: np.random.Generator, th: Thresholds) -> FloatArray:
+    """Raw readings (n, 12): positions in metres, forces in newtons."""
+    obj = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
+    tar = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
+    hover = np.array([0.0, 0.0, th.hover_m])
+    refs = np.stack([obj, tar, obj + hover, tar + hover], axis=1)
+    ref = refs[np.arange(n), rng.integers(0, 4, n)]
+    # Near a reference point: Chebyshev distance uniform on [0, 2 th] for th1 or th2.
+    dist = rng.uniform(0.0, 2.0, n) * np.where(rng.random(n) < 0.5, th.th1_m, th.th2_m)
+    offset = rng.uniform(-1.0, 1.0, (n, 3)) * dist[:, None]
+    axis = rng.integers(0, 3, n)
+    offset[np.arange(n), axis] = dist * rng.choice([-1.0, 1.0], n)
+    near = ref + offset
+    anywhere = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
+    grasper = np.where(rng.random((n, 1)) < 0.3, anywhere, near)
+    grasper = np.clip(grasper, ENCODABLE_LOWER, ENCODABLE_UPPER)
+    mode = rng.integers(0, 3, (n, 1))
+    forces = np.select(
+        [mode == 0, mode == 1],
+        [
+            rng.uniform(0.0, FORCE_SPAN_N, (n, 3)),
+            th.grip_n + rng.uniform(-1.0, 1.0, (n, 3)),
+        ],
+        rng.uniform(0.0, 0.4 * th.release_n, (n, 3)),
+    )
+    return np.concatenate([grasper, obj, tar, np.clip(forces, 0.0, None)], axis=1)
+
+
+def one_hot_phases(phase: NDArray[np.int64]) -> Columns:
+    """Command activities for phases 1..9 (9 = done: all silent)."""
+    return {p: (phase == k + 1) * 1.0 for k, p in enumerate(PHASES)}
+
+
+def layer_columns(n: int, rng: np.random.Generator, th: Thresholds) -> Columns:
+    """Every layer's specified activities for n sampled situations, by neuron name."""
+    readings = sample_readings(n, rng, th)
+    cols: Columns = {name: readings[:, i] for i, name in enumerate(READINGS)}
+    prev = one_hot_phases(rng.integers(1, 10, n))
+    cols.update(receptor_targets(cols, th))
+    cols.update(detector_targets(cols))
+    done = transition_targets({**cols, **prev})
+    now = command_targets({**prev, **done})
+    cols.update(done)
+    cols.update({f"{p}@prev": v for p, v in prev.items()})
+    cols.update(now)
+    cols.update(inter_targets(now))
+    cols.update(gate_targets(cols))
+    cols.update(motor_targets(cols, th))
+    return cols
+
+
+def layer_arrays(
+    layer_inputs: tuple[str, ...], layer_neurons: tuple[str, ...], name: str, cols: Columns
+) -> tuple[FloatArray, FloatArray]:
+    """(inputs (n, m), labels (n, k)) of one layer; sensor inputs as currents s."""
+    # The sequencer reads its own previous activity: teacher-forced with the sampled phase.
+    sequencer = name in ("transition", "command")
+    lookup = {p: cols[f"{p}@prev"] for p in PHASES} if sequencer else {}
+    s = encode(np.stack([cols[r] for r in READINGS], axis=-1))
+    for i, r in enumerate(READINGS):
+        lookup[r] = s[:, i]
+    x = np.stack([lookup[i] if i in lookup else cols[i] for i in layer_inputs], axis=-1)
+    y = np.stack([cols[o] for o in layer_neurons], axis=-1)
+    return x, y
