@@ -9,7 +9,8 @@ Everything a driver, a virtual firmware or a rig raises derives from ``DeviceErr
     │   └── BoardReset        the board printed ``start`` mid-session (it rebooted)
     ├── SafetyLimitExceeded   a command outside the configured workspace, speed or pressure
     ├── DeviceHalted          the firmware halted (M112 / ``Error:Printer halted``)
-    └── PreparationFailed     jaw preparation did not settle within tolerance in time
+    ├── PreparationFailed     jaw preparation did not settle within tolerance in time
+    └── PneumaticFault        a pneumatic port misbehaves (sensor dropout, leak, stuck valve)
 
 ``ConfigurationError`` (also a ``ValueError``) is raised for inconsistent settings before
 anything is sent.
@@ -48,6 +49,10 @@ class DeviceHalted(DeviceError):
 
 class PreparationFailed(DeviceError):
     """A preparation step (e.g. inflating the jaws to 1 psig) did not settle in time."""
+
+
+class PneumaticFault(DeviceError):
+    """A pneumatic port misbehaves: its sensor drops out, a held jaw leaks, a valve sticks."""
 
 
 class ConfigurationError(DeviceError, ValueError):

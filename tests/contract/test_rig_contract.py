@@ -58,8 +58,16 @@ async def test_send_clips_to_limits_and_returns_what_was_sent(rig_case: RigCase)
     async with rig_case.open() as rig:
         await rig.connect()
         ws = rig.description.workspace
+        start = (await rig.read()).grasper
+        corner = (ws.upper[0], ws.lower[1], ws.upper[2])
         wild = await rig.send(Command(5.0, -5.0, 1.0, 40.0))
-        assert wild.position == (ws.upper[0], ws.lower[1], ws.upper[2])
+        # A rig may also cap the move of one control period (a serial gantry must finish
+        # each move within the period): what it sends lies inside the workspace, on the
+        # way from where the grasper is toward the clipped corner, never past it.
+        assert ws.contains(wild.position)
+        for was, sent, goal in zip(start, wild.position, corner, strict=True):
+            assert min(was, goal) - 1e-9 <= sent <= max(was, goal) + 1e-9
+        assert wild.position != start
         assert wild.radial_contraction_mm == MAX_RADIAL_CONTRACTION_MM
         obs = await rig.read()
         inside = Command(obs.grasper[0], obs.grasper[1], obs.grasper[2], 0.0)

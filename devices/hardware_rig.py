@@ -1,0 +1,276 @@
+"""``HardwareRig``: the Marlin gantry and the pressure regulator as one ``Rig``.
+
+The same class drives the physical rig (kind "hardware") and the virtual firmwares (kind
+"virtual"): only the ports differ. Units are converted here: Marlin millimetres to the
+controller's metres through ``GantryFrame``; jaw pressures to forces through one
+``ForceProxy`` per jaw whose baseline is the pressure measured when the jaw was held
+(the paper's proxy uses 1 psig; the measured hold is closer to each jaw's truth); the
+muscle's pressure to its radial contraction through the calibration's inverse.
+
+``send`` clips to the workspace and to what the gantry can travel in
+``move_fraction`` of a control period at its axis speed limits, so that the next
+``read`` (M400 + M114, as on the authors' rig) does not wait on motion. On any driver
+failure the rig makes itself safe (gantry quick-stopped, muscle vented, jaws held) and
+re-raises the typed error; a held jaw that loses pressure is a leak (PneumaticFault).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field, replace
+from typing import Any, TypeVar
+
+from devices.calibration import ForceProxy, MuscleCalibration
+from devices.errors import DeviceError, NotConnected, PneumaticFault, SafetyLimitExceeded
+from devices.frame import GantryFrame
+from devices.marlin import MarlinGantry
+from devices.marlin_settings import GantryLimits, MarlinTimeouts
+from devices.regulator import PneumaticRegulator, PressureLimits, Pressures
+from devices.regulator_protocol import JAWS, Action, Port
+from devices.rig import DEFAULT_WORKSPACE, Command, Observation, RigDescription, RigKind, Workspace
+
+Vec3 = tuple[float, float, float]
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, slots=True)
+class HardwareRigSettings:
+    frame: GantryFrame = field(default_factory=GantryFrame)
+    workspace: Workspace = DEFAULT_WORKSPACE
+    max_speed_m_s: Vec3 = (0.3, 0.3, 0.005)
+    control_period_s: float = 0.1
+    move_fraction: float = 0.5
+    """Share of a period a step's move may take: it must end before the next read
+    (read ~25 ms + send ~13 ms come first), or M400 would stall the loop."""
+    home_on_connect: bool = True
+    prepare_jaws_on_connect: bool = True
+    jaw_target_psig: float = 1.0
+    jaw_tolerance_psig: float = 0.05
+    jaw_timeout_s: float = 10.0
+    force_proxy: ForceProxy = field(default_factory=ForceProxy)
+    leak_tolerance_psig: float = 0.3
+    """A held jaw reading this far below its baseline is leaking."""
+    calibration: MuscleCalibration = field(default_factory=MuscleCalibration)
+    name: str = "cr10-s5 + soft grasper"
+
+
+class HardwareRig:
+    def __init__(
+        self,
+        gantry: MarlinGantry,
+        regulator: PneumaticRegulator,
+        *,
+        kind: RigKind = "hardware",
+        settings: HardwareRigSettings | None = None,
+    ) -> None:
+        self.gantry = gantry
+        self.regulator = regulator
+        self.settings = settings or HardwareRigSettings()
+        self._kind = kind
+        self._proxies = [self.settings.force_proxy] * 3
+        self._jaws_held = False
+        self._opened = False
+        self._position_m: Vec3 | None = None
+        self._t0 = time.monotonic()
+        self.failure: DeviceError | None = None
+        """The error that made the rig go safe, until the next ``connect``."""
+
+    @classmethod
+    def from_ports(
+        cls,
+        gantry_port: str,
+        regulator_port: str,
+        *,
+        kind: RigKind = "hardware",
+        settings: HardwareRigSettings | None = None,
+        baudrate: int = 115200,
+        gantry_limits: GantryLimits | None = None,
+        gantry_timeouts: MarlinTimeouts | None = None,
+        pressure_limits: PressureLimits | None = None,
+        regulator_timeout_s: float = 0.5,
+    ) -> HardwareRig:
+        settings = settings or HardwareRigSettings()
+        gantry = MarlinGantry(
+            gantry_port, baudrate=baudrate, limits=gantry_limits, timeouts=gantry_timeouts
+        )
+        regulator = PneumaticRegulator(
+            regulator_port,
+            baudrate=baudrate,
+            limits=pressure_limits,
+            calibration=settings.calibration,
+            reply_timeout_s=regulator_timeout_s,
+        )
+        return cls(gantry, regulator, kind=kind, settings=settings)
+
+    @property
+    def description(self) -> RigDescription:
+        s = self.settings
+        return RigDescription(
+            kind=self._kind,
+            name=s.name,
+            workspace=s.workspace,
+            max_speed_m_s=s.max_speed_m_s,
+            control_period_s=s.control_period_s,
+            realtime=True,
+            details={
+                "gantry_port": self.gantry.port,
+                "regulator_port": self.regulator.port,
+                "firmware": self.gantry.capabilities.firmware,
+                "muscle_calibration": s.calibration.profile_id,
+            },
+        )
+
+    @property
+    def connected(self) -> bool:
+        return self.gantry.connected and self.regulator.connected and self.failure is None
+
+    async def connect(self) -> None:
+        self.failure = None
+        await self._guard(self._connect)
+
+    async def _connect(self) -> None:
+        s = self.settings
+        self._opened = True
+        await self.gantry.connect()
+        await self.regulator.connect()
+        await self.regulator.vent([Port.MUSCLE])
+        if s.home_on_connect:
+            await self.gantry.home()
+        if s.prepare_jaws_on_connect:
+            held = await self.regulator.prepare_jaws(
+                s.jaw_target_psig, tolerance_psig=s.jaw_tolerance_psig, timeout_s=s.jaw_timeout_s
+            )
+            self._proxies = [replace(s.force_proxy, baseline_psig=p) for p in held.jaws]
+            self._jaws_held = True
+        self._position_m = s.frame.to_m(await self.gantry.settled_position())
+        self._t0 = time.monotonic()
+
+    async def read(self) -> Observation:
+        return await self._guard(self._read)
+
+    async def _read(self) -> Observation:
+        self._check_usable()
+        position_mm, pressures = await _both(self.gantry.settled_position(), self.regulator.read())
+        self._check_leaks(pressures)
+        position = self.settings.frame.to_m(position_mm)
+        self._position_m = position
+        f1, f2, f3 = (
+            proxy.force(p) for proxy, p in zip(self._proxies, pressures.jaws, strict=True)
+        )
+        return Observation(
+            t=time.monotonic() - self._t0,
+            grasper=position,
+            jaw_forces=(f1, f2, f3),
+            jaw_pressures=pressures.jaws,
+            muscle_pressure=pressures.muscle,
+            radial_contraction_mm=self.settings.calibration.contraction_for(pressures.muscle),
+        )
+
+    async def send(self, command: Command) -> Command:
+        return await self._guard(lambda: self._send(command))
+
+    async def _send(self, command: Command) -> Command:
+        self._check_usable()
+        values = (*command.position, command.radial_contraction_mm)
+        if not all(math.isfinite(v) for v in values):
+            raise SafetyLimitExceeded(f"command {command} is not finite; nothing was sent")
+        target = self._reachable(self.settings.workspace.clip(command.position))
+        target_mm = self.gantry.limits.clip(self.settings.frame.to_mm(target))
+        move, muscle = await _both(
+            self.gantry.move(*target_mm),
+            self.regulator.set_muscle_contraction(command.radial_contraction_mm),
+        )
+        x, y, z = self.settings.frame.to_m((move.x, move.y, move.z))
+        return Command(x, y, z, muscle.contraction_mm)
+
+    def _reachable(self, target: Vec3) -> Vec3:
+        """Clip a target to what the axis speed limits cover in one step's move budget."""
+        if self._position_m is None:
+            return target
+        budget = self.settings.control_period_s * self.settings.move_fraction
+        x, y, z = (
+            p + min(max(t - p, -v * budget), v * budget)
+            for t, p, v in zip(target, self._position_m, self.settings.max_speed_m_s, strict=True)
+        )
+        return (x, y, z)
+
+    async def advance(self, dt: float) -> None:
+        """Physical time passes by itself: nothing to do (the caller paces the loop)."""
+        if not (math.isfinite(dt) and dt >= 0):
+            raise SafetyLimitExceeded(f"advance needs a finite dt >= 0, got {dt}")
+
+    async def stop(self) -> None:
+        if not self._opened:
+            return  # never connected (or closed): there is nothing to make safe
+        errors: list[DeviceError] = []
+        for step in (self.gantry.quick_stop, self._vent_muscle_hold_jaws):
+            try:
+                await asyncio.wait_for(step(), timeout=2.0)
+            except DeviceError as exc:
+                errors.append(exc)
+            except TimeoutError:
+                errors.append(NotConnected(f"{step.__name__} did not finish in 2 s"))
+        self._position_m = None
+        if errors:
+            raise errors[0]
+
+    async def close(self) -> None:
+        if self.gantry.connected or self.regulator.connected:
+            with contextlib.suppress(DeviceError):
+                await self.stop()
+        self._opened = False
+        self._jaws_held = False
+        await self.gantry.close()
+        await self.regulator.close()
+
+    async def _vent_muscle_hold_jaws(self) -> Any:
+        return await self.regulator.send(
+            {Port.MUSCLE: Action.OPEN, **dict.fromkeys(JAWS, Action.HOLD)}
+        )
+
+    def _check_usable(self) -> None:
+        if self.failure is not None:
+            raise NotConnected(f"the rig went safe after a failure ({self.failure}); reconnect")
+
+    def _check_leaks(self, pressures: Pressures) -> None:
+        if not self._jaws_held:
+            return
+        for jaw, proxy, p in zip(JAWS, self._proxies, pressures.jaws, strict=True):
+            if p < proxy.baseline_psig - self.settings.leak_tolerance_psig:
+                raise PneumaticFault(
+                    f"{jaw.name} leaks: {p:.3f} psig while held at {proxy.baseline_psig:.3f} psig"
+                )
+
+    async def _guard(self, operation: Callable[[], Awaitable[T]]) -> T:
+        try:
+            return await operation()
+        except DeviceError as exc:
+            if self.failure is None:
+                self.failure = exc
+                with contextlib.suppress(DeviceError):
+                    await self.stop()
+            raise
+
+
+async def _both(first: Awaitable[Any], second: Awaitable[Any]) -> tuple[Any, Any]:
+    """Run two driver calls concurrently; on a failure cancel the other and raise the first."""
+    tasks = [asyncio.ensure_future(first), asyncio.ensure_future(second)]
+    try:
+        _, pending = await asyncio.wait(tasks, return_when=asyncio.FIRST_EXCEPTION)
+    except BaseException:
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+        raise
+    for task in pending:
+        task.cancel()
+    await asyncio.gather(*pending, return_exceptions=True)
+    errors = [t.exception() for t in tasks if not t.cancelled()]  # retrieves every one
+    for error in errors:
+        if error is not None:
+            raise error
+    return tasks[0].result(), tasks[1].result()

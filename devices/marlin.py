@@ -1,0 +1,331 @@
+"""Async driver of the Marlin gantry (Creality CR-10 S5) over a serial port.
+
+The byte transport (``SerialStream``) and the protocol (``MarlinHost``) are separate; this
+module only moves bytes between them, keeps time and exposes the operations. Limits are
+enforced before anything is sent:
+
+* ``move`` raises ``SafetyLimitExceeded`` for a target outside the workspace (a bring-up
+  mistake must not go somewhere else silently; the rig clips before calling it) and clips
+  the feedrate to the fastest one that keeps every axis under its limit.
+* Every operation returns what was actually sent.
+
+Limits, deadlines and result types live in ``devices.marlin_settings``.
+
+After ``start`` mid-session the next operation raises ``BoardReset`` (the trial is aborted)
+and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``); the board then
+needs homing again. After ``Error:Printer halted`` every operation raises ``DeviceHalted``
+until the port is reopened (which resets the board).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import time
+from collections.abc import Callable
+
+from devices.errors import (
+    BoardReset,
+    DeviceError,
+    DeviceHalted,
+    NotConnected,
+    ProtocolError,
+    SafetyLimitExceeded,
+)
+from devices.marlin_host import MarlinHost, Outcome, Reply
+from devices.marlin_lines import LineDecoder, parse_capabilities, parse_position
+from devices.marlin_settings import Capabilities, GantryLimits, MarlinTimeouts, SentMove
+from devices.serial_stream import SerialStream
+
+Vec3 = tuple[float, float, float]
+LONG_COMMANDS = ("G28", "G29", "M400", "M109", "M190")
+
+
+class MarlinGantry:
+    def __init__(
+        self,
+        port: str,
+        *,
+        baudrate: int = 115200,
+        limits: GantryLimits | None = None,
+        timeouts: MarlinTimeouts | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.port = port
+        self.baudrate = baudrate
+        self.limits = limits or GantryLimits()
+        self.timeouts = timeouts or MarlinTimeouts()
+        self._clock = clock
+        self._host = MarlinHost(
+            max_resends=self.timeouts.max_resends, keepalive_s=self.timeouts.keepalive_s
+        )
+        self._decoder = LineDecoder()
+        self._stream: SerialStream | None = None
+        self._reader: asyncio.Task[None] | None = None
+        self._lock = asyncio.Lock()
+        self._waiter: asyncio.Future[Reply] | None = None
+        self._failure: DeviceError | None = None
+        self._pending_reset: BoardReset | None = None
+        self._halted: str | None = None
+        self._needs_handshake = True
+        self._in_banner = False
+        self._saw_start = False
+        self._last_rx = 0.0
+        self._requeries = 0
+        self.capabilities = Capabilities()
+        self.homed = False
+        self.target_mm: Vec3 | None = None
+        """Last commanded target (from M114 or the last move), Marlin mm."""
+
+    @property
+    def connected(self) -> bool:
+        return self._stream is not None and self._failure is None
+
+    @property
+    def stats(self) -> dict[str, int]:
+        return {
+            **self._host.stats,
+            "discarded_lines": self._decoder.discarded_lines,
+            "position_requeries": self._requeries,
+        }
+
+    async def connect(self) -> Capabilities:
+        """Open the port and handshake; a failed or halted session is closed and reopened."""
+        if self._stream is not None:
+            if self._failure is None and self._halted is None:
+                return self.capabilities
+            await self.close()
+        self._stream = await SerialStream.open(self.port, baudrate=self.baudrate, name="gantry")
+        self._failure = None
+        self._halted = None
+        self._pending_reset = None
+        self._reader = asyncio.create_task(self._read_loop(), name=f"marlin-reader {self.port}")
+        try:
+            async with self._lock:
+                await self._await_banner()
+                await self._handshake()
+        except BaseException:
+            await self.close()
+            raise
+        return self.capabilities
+
+    async def home(self) -> str:
+        await self._execute("G28")
+        self.homed = True
+        self.target_mm = await self._query_position()
+        return "G28"
+
+    async def move(self, x: float, y: float, z: float, feed_mm_s: float | None = None) -> SentMove:
+        target = (float(x), float(y), float(z))
+        if not all(math.isfinite(v) for v in target):
+            raise SafetyLimitExceeded(f"move target {target} is not finite")
+        if not self.limits.contains(target):
+            raise SafetyLimitExceeded(
+                f"move target {target} mm is outside the workspace"
+                f" {self.limits.lower_mm}..{self.limits.upper_mm} mm; nothing was sent"
+            )
+        if feed_mm_s is not None and not (math.isfinite(feed_mm_s) and feed_mm_s > 0):
+            raise SafetyLimitExceeded(f"feedrate {feed_mm_s} mm/s must be positive")
+        feed = self.feed_limit(target, feed_mm_s)
+        xs, ys, zs = (round(v, 3) for v in target)
+        feed_mm_min = math.floor(feed * 600.0) / 10.0  # round down: never above the limit
+        command = f"G1 X{xs:.3f} Y{ys:.3f} Z{zs:.3f} F{feed_mm_min:.1f}"
+        await self._execute(command)
+        self.target_mm = (xs, ys, zs)
+        return SentMove(xs, ys, zs, feed_mm_min, command)
+
+    def feed_limit(self, target: Vec3, requested_mm_s: float | None = None) -> float:
+        """Path speed (mm/s) for a move to ``target``: the request, clipped to the axis limits."""
+        start = self.target_mm
+        if start is None:
+            fastest = min(self.limits.max_feed_mm_s)
+        else:
+            delta = [abs(t - s) for t, s in zip(target, start, strict=True)]
+            dist = math.sqrt(sum(d * d for d in delta))
+            ratios = [
+                vmax * dist / d
+                for vmax, d in zip(self.limits.max_feed_mm_s, delta, strict=True)
+                if d > 1e-9
+            ]
+            fastest = min(ratios) if ratios else min(self.limits.max_feed_mm_s)
+        return fastest if requested_mm_s is None else min(requested_mm_s, fastest)
+
+    async def settled_position(self) -> Vec3:
+        """Wait for the planner to empty (M400), then read the position (M114)."""
+        await self._execute("M400")
+        self.target_mm = await self._query_position()
+        return self.target_mm
+
+    async def position(self) -> Vec3:
+        """The last commanded target as the firmware reports it (M114, no waiting)."""
+        self.target_mm = await self._query_position()
+        return self.target_mm
+
+    async def quick_stop(self) -> str:
+        """M410: abort all planned moves; out of band when the firmware has the emergency parser."""
+        self.homed = False
+        if self.capabilities.emergency_parser:
+            self._write_out_of_band("M410")
+        else:
+            await self._execute("M410")
+        return "M410"
+
+    async def emergency_stop(self) -> str:
+        """M112: the firmware halts and needs a reset (reopen the port)."""
+        if self.capabilities.emergency_parser:
+            self._write_out_of_band("M112")
+        else:
+            with contextlib.suppress(DeviceHalted):
+                await self._execute("M112")
+        self._halted = self._halted or "emergency stop (M112) sent by the host"
+        return "M112"
+
+    async def close(self) -> None:
+        reader, self._reader = self._reader, None
+        if reader is not None:
+            reader.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await reader
+        stream, self._stream = self._stream, None
+        if stream is not None:
+            await stream.close()
+        self._fail_waiter(NotConnected(f"the gantry on {self.port} was closed"))
+        self._needs_handshake = True
+        self.homed = False
+
+    async def _query_position(self) -> Vec3:
+        for _ in range(5):
+            reply = await self._execute("M114")
+            position = parse_position(reply.lines)
+            if position is not None:
+                return position
+            self._requeries += 1
+        raise ProtocolError(f"M114 replies did not contain a position: {reply.lines}")
+
+    async def _execute(self, command: str) -> Reply:
+        async with self._lock:
+            self._check_usable()
+            if self._needs_handshake:
+                await self._await_banner(started=True)  # let the reboot's output drain first
+                await self._handshake()
+            return await self._transact(command)
+
+    def _check_usable(self) -> None:
+        if self._stream is None:
+            raise NotConnected(f"the gantry on {self.port} is not connected")
+        if self._failure is not None:
+            raise self._failure
+        if self._halted is not None:
+            raise DeviceHalted(f"the gantry is halted ({self._halted}); reopen the port to reset")
+        if self._pending_reset is not None:
+            error, self._pending_reset = self._pending_reset, None
+            raise error
+
+    async def _await_banner(self, *, started: bool = False) -> None:
+        self._in_banner, self._saw_start = True, started
+        start = self._clock()
+        try:
+            while self._failure is None:
+                now = self._clock()
+                if self._saw_start and now - self._last_rx >= self.timeouts.banner_quiet_s:
+                    return
+                if not self._saw_start and now - start >= self.timeouts.banner_s:
+                    return
+                await asyncio.sleep(0.02)
+            raise self._failure
+        finally:
+            self._in_banner = False
+
+    async def _handshake(self) -> None:
+        for attempt in range(3):
+            self._host.reset_numbering()
+            try:
+                await self._transact("M110 N0")
+                firmware, flags = parse_capabilities((await self._transact("M115")).lines)
+                await self._transact("G90")
+                position = parse_position((await self._transact("M114")).lines)
+            except BoardReset:
+                if attempt == 2:
+                    raise
+                await self._await_banner(started=True)
+                continue
+            self.capabilities = Capabilities(firmware, flags)
+            self.target_mm = position
+            self._needs_handshake = False
+            self._pending_reset = None
+            return
+
+    async def _transact(self, command: str) -> Reply:
+        timeout = (
+            self.timeouts.long_s if command.split()[0] in LONG_COMMANDS else self.timeouts.ack_s
+        )
+        if self._failure is not None:
+            raise self._failure
+        waiter: asyncio.Future[Reply] = asyncio.get_running_loop().create_future()
+        self._waiter = waiter
+        try:
+            self._write(self._host.start(command, now=self._clock(), timeout_s=timeout))
+            while not waiter.done():
+                deadline = self._host.deadline
+                remaining = 0.0 if deadline is None else deadline - self._clock()
+                if remaining <= 0:
+                    self._apply(self._host.expire(self._clock()))
+                    continue
+                await asyncio.wait({waiter}, timeout=remaining)
+            return waiter.result()
+        finally:
+            self._waiter = None
+            if self._host.busy:
+                self._host.abandon()
+
+    def _write(self, data: bytes) -> None:
+        if self._stream is None:
+            raise NotConnected(f"the gantry on {self.port} is not connected")
+        try:
+            self._stream.write(data)
+        except NotConnected as exc:
+            self._failure = NotConnected(f"the gantry on {self.port} disconnected: {exc}")
+            raise self._failure from exc
+
+    def _write_out_of_band(self, command: str) -> None:
+        if self._stream is None or self._failure is not None:
+            raise self._failure or NotConnected(f"the gantry on {self.port} is not connected")
+        self._write(self._host.out_of_band(command))
+
+    def _apply(self, outcome: Outcome) -> None:
+        for data in outcome.write:
+            self._write(data)
+        if outcome.reply is not None and self._waiter is not None and not self._waiter.done():
+            self._waiter.set_result(outcome.reply)
+        if outcome.error is not None:
+            self._on_error(outcome.error)
+
+    def _on_error(self, error: DeviceError) -> None:
+        if isinstance(error, BoardReset):
+            self._needs_handshake = True
+            self.homed = False
+            if self._in_banner:
+                self._saw_start = True
+                return
+            if self._waiter is None or self._waiter.done():
+                self._pending_reset = error
+        elif isinstance(error, DeviceHalted):
+            self._halted = str(error)
+        self._fail_waiter(error)
+
+    def _fail_waiter(self, error: DeviceError) -> None:
+        if self._waiter is not None and not self._waiter.done():
+            self._waiter.set_exception(error)
+
+    async def _read_loop(self) -> None:
+        assert self._stream is not None
+        try:
+            while True:
+                data = await self._stream.read()
+                self._last_rx = self._clock()
+                for line in self._decoder.feed(data):
+                    self._apply(self._host.feed(line, self._clock()))
+        except NotConnected as exc:
+            self._failure = NotConnected(f"the gantry on {self.port} disconnected: {exc}")
+            self._fail_waiter(self._failure)

@@ -1,0 +1,65 @@
+"""The virtual Marlin's settings and the fixed texts it prints (boot banner, M115).
+
+Defaults are a CR-10 S5 as SPEC section 5 describes it; ``latency_s`` makes an M400 + M114
+round trip take about 25 ms, as on the authors' rig.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class VirtualMarlinSettings:
+    emergency_parser: bool = True
+    advanced_ok: bool = False
+    reset_on_open: bool = True
+    """True: like a board whose DTR line resets it (banner on open); False: no reset, no banner."""
+    boot_s: float = 0.1
+    latency_s: float = 0.012
+    """Turnaround of each command (M400 + M114 take ~25 ms, as on the authors' rig)."""
+    busy_interval_s: float = 2.0
+    stall_s: float = 6.0
+    """How long the ``busy_stall`` fault holds a command (reporting busy meanwhile)."""
+    temperature_report_s: float = 0.0
+    """Unsolicited temperature (and ``//action:``) lines every so often; 0 disables them."""
+    start_mm: Vec3 = (0.0, 0.0, 0.0)
+    home_mm: Vec3 = (0.0, 0.0, 0.0)
+    homing_feed_mm_s: Vec3 = (50.0, 50.0, 4.0)
+    bed_mm: Vec3 = (510.0, 510.0, 510.0)
+    max_feed_mm_s: Vec3 = (300.0, 300.0, 5.0)
+    steps_per_mm: Vec3 = (80.0, 80.0, 800.0)
+    planner_blocks: int = 16
+    seed: int = 0
+
+
+def banner_lines(s: VirtualMarlinSettings) -> list[str]:
+    """What a CR-10 S5's Marlin prints when it boots (``start`` first)."""
+    return [
+        "start",
+        "echo:Marlin 2.0.9.3",
+        "echo: Last Updated: 2022-02-27 | Author: (sns-grasper, virtual CR-10 S5)",
+        "echo: Free Memory: 3122  PlannerBufferBytes: 1232",
+        "echo:Hardcoded Default Settings Loaded",
+        "echo:; Steps per unit:",
+        f"echo: M92 X{s.steps_per_mm[0]:.2f} Y{s.steps_per_mm[1]:.2f} Z{s.steps_per_mm[2]:.2f}",
+        "echo:; Maximum feedrates (units/s):",
+        f"echo: M203 X{s.max_feed_mm_s[0]:.2f} Y{s.max_feed_mm_s[1]:.2f} Z{s.max_feed_mm_s[2]:.2f}",
+    ]
+
+
+def capability_lines(s: VirtualMarlinSettings) -> list[str]:
+    """The M115 reply: firmware name and ``Cap:`` flags."""
+    ep = int(s.emergency_parser)
+    return [
+        "FIRMWARE_NAME:Marlin 2.0.9.3 (virtual)"
+        " SOURCE_CODE_URL:github.com/MarlinFirmware/Marlin PROTOCOL_VERSION:1.0"
+        " MACHINE_TYPE:CR-10 S5 EXTRUDER_COUNT:1",
+        "Cap:SERIAL_XON_XOFF:0",
+        "Cap:EEPROM:1",
+        "Cap:AUTOREPORT_TEMP:1",
+        f"Cap:EMERGENCY_PARSER:{ep}",
+        "Cap:HOST_ACTION_COMMANDS:1",
+    ]

@@ -1,0 +1,84 @@
+"""The paper's cube, picked and placed over the virtual rig backed by the PyBullet world.
+
+Every byte of the hardware path is exercised (G-code lines, checksums, M400/M114, the
+regulator's binary frames, the pressure force proxy) against physics, in real time, and the
+trial is compared with a pure-simulation episode of the same controller, as the paper
+compares its physical rig with its simulation (Fig. 9).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+
+import pytest
+
+from controllers import GrasperController
+from devices.frame import GantryFrame
+from devices.hardware_rig import HardwareRig, HardwareRigSettings
+from devices.virtual_hardware import VirtualHardware
+from devices.virtual_marlin import VirtualMarlinSettings
+from sim.episode import EpisodeResult, run_episode
+from sim.rig import SimRig
+from sim.task import TaskSpec
+from sim.virtual_world import SimWorld
+
+
+class DeadlinePacer:
+    """Sleeps to the next multiple of the control period (monotonic clock, no bursts)."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self._next = time.monotonic() + period_s
+
+    async def __call__(self) -> None:
+        delay = self._next - time.monotonic()
+        if delay > 0:
+            await asyncio.sleep(delay)
+        self._next = max(self._next + self.period_s, time.monotonic())
+
+
+def durations(result: EpisodeResult) -> dict[str, float]:
+    return {p.roman: round(p.end_s - p.start_s, 1) for p in result.phases}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+async def test_cube_pick_and_place_over_the_virtual_rig_matches_the_simulation() -> None:
+    controller = GrasperController.load()
+    task = TaskSpec()
+    sim_rig = SimRig(task)
+    pure = await run_episode(sim_rig, controller, task)
+    await sim_rig.close()
+    assert pure.success, pure.reason
+
+    world = SimWorld(task)
+    start = GantryFrame().to_mm(task.start_position)
+    settings = VirtualMarlinSettings(start_mm=start, home_mm=start)
+    with VirtualHardware(world, gantry=settings) as hw:
+        rig = HardwareRig.from_ports(
+            hw.ports.gantry,
+            hw.ports.regulator,
+            kind="virtual",
+            settings=HardwareRigSettings(home_on_connect=False),
+        )
+        await rig.connect()
+        virtual = await run_episode(
+            rig, controller, task, pace=DeadlinePacer(0.1), max_time_s=180.0, settle_s=0.0
+        )
+        await rig.close()
+        placed = world.object_position()
+    world.close()
+
+    assert virtual.success, virtual.reason
+    assert [p.roman for p in virtual.phases] == [p.roman for p in pure.phases]
+    tx, ty, _ = task.target_position
+    assert math.hypot(placed[0] - tx, placed[1] - ty) < 0.01
+    assert virtual.max_jaw_force_n > 15.0  # the proxy saw the grip through the pressures
+    print(
+        f"\npure sim {pure.sim_time_s:.1f} s {durations(pure)}"
+        f"\nvirtual rig {virtual.sim_time_s:.1f} s {durations(virtual)}"
+        f"\ngantry commands {len(hw.gantry.executed)}, regulator frames"
+        f" {len(hw.regulator.executed)}"
+    )

@@ -1,0 +1,67 @@
+"""The virtual hardware's own surface: fault specs, ADVANCED_OK mode, the planner's timing."""
+
+from __future__ import annotations
+
+import pytest
+
+from devices.errors import ConfigurationError
+from devices.marlin import MarlinGantry
+from devices.virtual_hardware import VirtualHardware
+from devices.virtual_marlin import VirtualMarlinSettings
+from devices.virtual_planner import Planner, limited_speed
+from tests.devices.conftest import FAST_TIMEOUTS
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("printer.drop_ok", "unknown device"),
+        ("gantry.melt", "unknown fault"),
+        ("gantry.drop_ok=many", "integer count"),
+        ("regulator.leak", "needs a port"),
+        ("regulator.leak=jaw7", "unknown port"),
+    ],
+)
+def test_bad_fault_specs_are_refused(spec: str, message: str) -> None:
+    hardware = VirtualHardware()
+    with pytest.raises(ConfigurationError, match=message):
+        hardware.inject(spec)
+    hardware.stop()
+
+
+def test_fault_specs_arm_and_clear() -> None:
+    hardware = VirtualHardware()
+    hardware.inject("gantry.drop_ok=3")
+    hardware.inject("regulator.stuck_valve=JAW2")
+    assert hardware.gantry.faults.pending() == {"drop_ok": 3}
+    assert hardware.regulator.faults.pending() == {"stuck_valve": "jaw2"}
+    hardware.inject("clear")
+    assert hardware.gantry.faults.pending() == {} == hardware.regulator.faults.pending()
+    hardware.stop()
+
+
+def test_planner_limits_each_axis_and_queues_segments() -> None:
+    assert limited_speed((0, 0, 0), (0, 0, 10), 100.0, (300, 300, 5)) == pytest.approx(5.0)
+    planner = Planner((0.0, 0.0, 0.0))
+    planner.add((30.0, 0.0, 0.0), 300.0, (300, 300, 5), now=0.0)  # 0.1 s
+    planner.add((30.0, 0.0, 1.0), 300.0, (300, 300, 5), now=0.0)  # then 0.2 s
+    assert planner.position(0.05) == pytest.approx((15.0, 0.0, 0.0))
+    assert planner.position(0.2) == pytest.approx((30.0, 0.0, 0.5))
+    assert planner.next_event(0.2) == pytest.approx(0.3)
+    assert planner.stop(0.2) == pytest.approx((30.0, 0.0, 0.5))
+    assert planner.empty(0.2)
+
+
+async def test_advanced_ok_firmware_with_faults() -> None:
+    settings = VirtualMarlinSettings(advanced_ok=True, boot_s=0.02, latency_s=0.003)
+    with VirtualHardware(gantry=settings) as hw:
+        driver = MarlinGantry(hw.ports.gantry, timeouts=FAST_TIMEOUTS)
+        await driver.connect()
+        hw.inject("gantry.drop_ok=1")
+        hw.inject("gantry.resend=1")
+        for x in (1.0, 2.0, 3.0):
+            await driver.move(x, 0.0, 0.0)
+        assert await driver.settled_position() == (3.0, 0.0, 0.0)
+        await driver.close()
+    moves = [c.command.split()[1] for c in hw.gantry.executed if c.command.startswith("G1")]
+    assert moves == ["X1.000", "X2.000", "X3.000"]
