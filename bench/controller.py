@@ -35,12 +35,12 @@ def _per_call(fn: Callable[[], object], calls: int) -> float:
 def recorded_observations() -> list[list[float]]:
     """Observations of a scripted pick-and-place, so the timed steps cross every phase."""
     from controllers import GrasperController
-    from tests.controllers.scripted_rig import run_pick_and_place
+    from controllers.scripted import run_pick_and_place
 
     ctl = GrasperController.load()
     start, obj, target = (0.1, -0.2, -0.05), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335)
     trace = run_pick_and_place(ctl, start, obj, target)
-    return [[*g, *obj, *target, f, f, f] for g, f in zip(trace.grasper, trace.forces, strict=True)]
+    return [r.tolist() for r in trace.readings]
 
 
 def bench_single(rounds: int) -> dict[str, float]:

@@ -5,6 +5,7 @@ This package imports nothing of the project. Its public API:
 - ``controllers.sns.SNSNetwork``: a generic SNS from conductances (numpy; ``.to_torch()``)
 - ``GrasperController`` / ``BatchedGrasperController``: the grasper controller of
   docs/controller.md with its shipped trained weights
+- ``controllers.scripted``: a kinematic stand-in rig that runs a pick-and-place open loop
 - ``controllers.errors``: the package's exception tree
 """
 

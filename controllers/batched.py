@@ -21,7 +21,7 @@ from controllers.encoding import (
 )
 from controllers.errors import ObservationError, ParameterError
 from controllers.grasper import check_readings
-from controllers.grasper_design import DT_S
+from controllers.grasper_design import DT_S, phase_of
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
 from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
@@ -110,7 +110,5 @@ class BatchedGrasperController:
 
     @property
     def phases(self) -> NDArray[np.int64]:
-        """Active phase of each controller (1..8, 9 = done)."""
-        c = self._y[self._command]
-        k = np.argmax(c, axis=0)
-        return np.where(c[k, np.arange(self.batch)] > 0.5, k + 1, 9)
+        """Active phase of each controller (1..9, 9 = done), as ``GrasperController.phase``."""
+        return phase_of(self._y[self._command].T.astype(np.float64))

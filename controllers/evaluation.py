@@ -1,6 +1,7 @@
 """End-to-end accuracy of an assembled grasper network against the specification.
 
-Held-out situations (readings over the whole workspace, any previous phase) go through
+Held-out situations (readings over the whole workspace, any previous phase or hand-over
+overlap) go through
 all seven layers in order (``Layer.potentials``, the plain form of Eqs. 3-6); the result
 is compared with ``layer_targets.reference_step``. Reported: phase accuracy, detector
 accuracy and how far from its threshold a wrong detector output can be (the switching
@@ -21,19 +22,19 @@ from controllers.encoding import (
     Thresholds,
     encode,
 )
-from controllers.grasper_design import DETECTORS, DT_S, MOTOR, PHASES
+from controllers.grasper_design import COMMANDS, DETECTORS, DT_S, MOTOR, phase_of
 from controllers.layer_targets import Columns, detector_targets, receptor_targets, reference_step
 from controllers.network import Layer
-from controllers.sampling import one_hot_phases, sample_readings
+from controllers.sampling import sample_command_states, sample_readings
 
 FloatArray = NDArray[np.float64]
 
 
-def run_layers(layers: list[Layer], readings: FloatArray, phase: NDArray[np.int64]) -> Columns:
-    """One control step from the given previous phase; the motor layer run to steady state."""
+def run_layers(layers: list[Layer], readings: FloatArray, prev: Columns) -> Columns:
+    """One control step from the previous command activities ``prev`` (by neuron name);
+    the motor layer is run to its steady state."""
     s = encode(readings)
     cols: Columns = {name: s[:, i] for i, name in enumerate(READINGS)}
-    prev = one_hot_phases(phase)
     for layer in layers:
         source = {**cols, **prev} if layer.name in ("transition", "command") else cols
         x = np.stack([source[name] for name in layer.inputs], axis=-1)
@@ -73,9 +74,9 @@ def evaluate(
     """Held-out end-to-end figures (keys ending in _mm are millimetres, _n newtons)."""
     rng = np.random.default_rng(seed)
     readings = sample_readings(n, rng, th)
-    phase = rng.integers(1, 10, n)
-    cols = run_layers(layers, readings, phase)
-    ref_phase, ref_cmd = reference_step(readings, phase, th)
+    prev = sample_command_states(n, rng)
+    cols = run_layers(layers, readings, prev)
+    _, ref_phase, ref_cmd = reference_step(readings, prev, th)
     raw = {name: readings[:, i] for i, name in enumerate(READINGS)}
     ref_det = detector_targets(receptor_targets(raw, th))
     margins = _margins(readings, th)
@@ -89,8 +90,7 @@ def evaluate(
                 wrong_n = max(wrong_n, worst)
             else:
                 wrong_mm = max(wrong_mm, worst)
-    c = np.stack([cols[p] for p in PHASES], axis=-1)
-    got_phase = np.where(c.max(axis=1) > 0.5, c.argmax(axis=1) + 1, 9)
+    got_phase = phase_of(np.stack([cols[c] for c in COMMANDS], axis=-1))
     motor = np.stack([cols[m] for m in MOTOR], axis=-1)
     cmd = np.concatenate(
         [POSITION_ORIGIN + POSITION_SPAN_M * motor[:, :3], JAW_MAX_MM * motor[:, 3:]], axis=1

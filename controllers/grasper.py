@@ -33,13 +33,13 @@ from controllers.encoding import (
     encode,
 )
 from controllers.errors import ObservationError, ParameterError
-from controllers.grasper_design import DT_S, PHASES
+from controllers.grasper_design import COMMANDS, DT_S
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
 from controllers.weights_io import DEFAULT_WEIGHTS, load_layers, read_metadata
 
-PHASE_NAMES = (*PHASES, "done")
-"""Phase k (1..9) is PHASE_NAMES[k - 1]; 9 = done, no command neuron active."""
+PHASE_NAMES = COMMANDS
+"""Phase k (1..9) is PHASE_NAMES[k - 1], the name of its command neuron; 9 = done."""
 _X0, _Y0, _Z0 = (float(v) for v in POSITION_ORIGIN)
 
 _LOWER = np.concatenate([np.tile(ENCODABLE_LOWER, 3), np.full(3, -np.inf)])
@@ -180,9 +180,7 @@ class GrasperController:
             raise ParameterError(f"phase must be 1..9, got {phase}")
         self._y[1:] = 0.0
         self._u[1:] = 0.0
-        if phase < 9:
-            self._y[self._command.start + phase - 1] = 1.0
-            self._u[self._command.start + phase - 1] = 1.0
+        self._y[self._command.start + phase - 1] = 1.0
         self._fresh = True
 
     def step(self, observation: ObservationLike) -> MotorCommand:
@@ -222,10 +220,13 @@ class GrasperController:
 
     @property
     def phase(self) -> int:
-        """Active phase 1..8, or 9 (done) when no command neuron is above half activity."""
+        """Active phase 1..9: the latest command neuron above half activity (during the one
+        overlap step of a hand-over that is the phase being entered)."""
         c = self._y[self._command]
-        k = int(np.argmax(c))
-        return k + 1 if c[k] > 0.5 else 9
+        for k in range(len(c) - 1, -1, -1):
+            if c[k] > 0.5:
+                return k + 1
+        return int(np.argmax(c)) + 1
 
     @property
     def phase_name(self) -> str:

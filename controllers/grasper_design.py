@@ -5,12 +5,23 @@ trainer fine-tunes these by BPTT, or learns them from a random start inside the 
 All neurons have g_m = 1, E_lo = 0 and E_hi = 1 unless stated (receptors use a narrow
 activation range so they act as sharp thresholds). The logic neurons use steep designs
 (reversal potentials of tens of units) so that an input above 0.55 or below 0.45 drives
-them fully on or off; command neurons latch: a command neuron stays on while its own
-previous activity is above about 0.3, and the next phase switches on (done > 0.45) before
-the current one lets go (done > 0.65), so a phase change never leaves all neurons silent.
+them fully on or off.
+
+The sequencer hands over by commitment, never by a race: a command neuron latches on its
+own once above 0.28, and only a committed successor (activity >= 0.35 at the previous
+step) silences its predecessor, fully from 0.38. A detector held inside its switching band
+can therefore delay a hand-over but never split it, undo it, or silence every phase.
+Obj yields to every phase of the target half (Obj = 0 as soon as those phases sum to 0.4,
+before Tar starts rising at 0.45), so Obj * Tar = 0 exactly. The gate relays shunt the
+displacement towards their source with the complement of their gate, which makes every
+motor target a convex blend of the grasper and one source position (to 1e-5 of the
+encoding span, 6 um) for any activity of the gate, and exact when it is 0 or 1.
 """
 
 from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
 
 from controllers.encoding import (
     CONTACT_RAMP_N,
@@ -35,7 +46,9 @@ PHASES = (
     "release_object",
     "retract_grasper",
 )
-"""Command neurons of phases I..VIII (phase IX, done, is all of them silent)."""
+"""Command neurons of phases I..VIII."""
+COMMANDS = (*PHASES, "done")
+"""The command layer: phases I..VIII and phase IX, done (holds the grasper until reset)."""
 DETECTORS = ("obj_far", "obj_away", "lift_away", "tar_far", "tar_away", "ret_away", "grip", "free")
 EXIT_LITERAL = (
     ("obj_far", False),
@@ -48,29 +61,49 @@ EXIT_LITERAL = (
     ("ret_away", False),
 )
 """Exit condition of each phase: (detector, required value)."""
-INTER = ("Obj", "Tar", "dz", "Jaw", "dz_off", "jaw_off")
+INTER = ("Obj", "Tar", "dz", "Jaw", "dz_off", "jaw_off", "obj_off", "tar_off")
 INTER_SOURCES = {
     "Obj": (0, 1, 2, 3),
     "Tar": (4, 5, 6, 7),
     "dz": (0, 3, 4, 7),
     "Jaw": (2, 3, 4, 5),
 }
-"""Phases (0-based) exciting each interneuron; dz_off and jaw_off are their complements."""
-SOURCES = ("obj", "tar", "hold")
+"""Phases (0-based) exciting each interneuron; Obj is also inhibited by the Tar phases.
+The ``*_off`` neurons are exact complements of Obj, Tar, dz and Jaw."""
+COMPLEMENTS = {"dz_off": "dz", "jaw_off": "Jaw", "obj_off": "Obj", "tar_off": "Tar"}
+SOURCES = ("obj", "tar")
+GATES = {"obj": "obj_off", "tar": "tar_off"}
+"""Each source's relays are shunted by the complement of its gate interneuron."""
 MOTOR = ("x_c", "y_c", "z_c", "Jaw_c")
-MOTOR_TAU_S = (0.1, 0.3, 0.1, 0.3)
+MOTOR_TAU_S = (0.1, 0.1, 0.1, 0.3)
 """Effective time constants of the motor neurons (docs/controller.md)."""
 
-# Steep single-input switch: off at y <= 0.45, on at y >= 0.55 (b + E y over 1 + y).
+# Steep OR: off at a summed input <= 0.45, on at >= 0.55 (b + E y over 1 + y).
 _OR_E, _OR_B = 15.5, -6.975
-_NOT_E, _NOT_B = -14.5, 7.975
-# Three-input AND: off at a total of 2.45, on at 2.55.
+# Three-input AND: off at a total of 2.45, on at 2.55; NOT: on below 0.45, off above 0.55.
 _AND3_E, _AND3_B = 35.5, -86.975
+_NOT_E, _NOT_B = -14.5, 7.975
 # Transition neurons: command (previous step) AND detector literal.
 _POS_LIT = {"b": -34.85, "c": 23.375, "d": 25.5}
 _NEG_LIT = {"b": -8.975, "c": 22.45, "d": -24.5}
-# Command neurons: predecessor's done (on at 0.45), own activity, own done (off at 0.65).
-_CMD = {"b": -5.075, "enter": 14.5, "self": 21.65, "exit": -25.5}
+# Command neurons (inputs 0..1): the own previous activity latches from 0.282 (none below
+# 0.25); the predecessor's done enters from 0.524 (none below 0.455); the successor's
+# previous activity silences a latched neuron from 0.375 (latched and entered: 0.65) and
+# not at all below 0.346, so only a committed (self-latching) successor silences.
+_CMD = {"b": -10.0, "enter": 22.0, "self": 40.0, "kill": -80.0}
+# Obj: on with phases I..IV summing to >= 0.55 while V..VIII sum to <= 0.005; off once
+# V..VIII sum to 0.4 whatever I..IV do (Tar needs 0.45), or I..IV sum to <= 0.45.
+_OBJ = {"b": -13.95, "early": 31.0, "late_g": 10.0, "late": -30.0}
+_SHUNT_G = 1e5
+"""Gate shunt: a half-open gate bends a relay off the exact product by < 1 / _SHUNT_G."""
+
+
+def phase_of(commands: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Phase 1..9 reported by command activities (..., 9): the latest neuron above 0.5 (the
+    overlap step of a hand-over reports the new phase), else the most active one."""
+    on = commands > 0.5
+    latest = commands.shape[-1] - 1 - np.argmax(on[..., ::-1], axis=-1)
+    return np.where(on.any(axis=-1), latest, np.argmax(commands, axis=-1)) + 1
 
 
 def receptor_names() -> list[str]:
@@ -86,7 +119,11 @@ def receptor_names() -> list[str]:
 
 
 def gate_names() -> list[str]:
-    return [f"{a}_{src}{bar}" for a in AXES for src in SOURCES for bar in ("", "_bar")]
+    """Per axis and source, the positive and negative part of the displacement grasper ->
+    source (e.g. ``x_obj+`` = max(x_o - x_g, 0) while Obj is on), each with its complement."""
+    return [
+        f"{a}_{src}{s}{bar}" for a in AXES for src in SOURCES for s in "+-" for bar in ("", "_bar")
+    ]
 
 
 def _receptor_layer(th: Thresholds) -> Layer:
@@ -154,14 +191,16 @@ def _transition_layer() -> Layer:
 
 
 def _command_layer() -> Layer:
+    """Phase k: entered by done_{k-1}, kept by its own activity, silenced by phase k+1."""
     done = [f"{p}_done" for p in PHASES]
-    lb = LayerBuilder("command", list(PHASES), [*PHASES, *done])
-    for k, phase in enumerate(PHASES):
+    lb = LayerBuilder("command", list(COMMANDS), [*COMMANDS, *done])
+    for k, cmd in enumerate(COMMANDS):
         if k > 0:
-            lb.synapse(phase, done[k - 1], 1.0, _CMD["enter"])
-        lb.synapse(phase, phase, 1.0, _CMD["self"])
-        lb.synapse(phase, done[k], 1.0, _CMD["exit"])
-        lb.neuron(phase, _CMD["b"])
+            lb.synapse(cmd, done[k - 1], 1.0, _CMD["enter"])
+        lb.synapse(cmd, cmd, 1.0, _CMD["self"])
+        if k + 1 < len(COMMANDS):
+            lb.synapse(cmd, COMMANDS[k + 1], 1.0, _CMD["kill"])
+        lb.neuron(cmd, _CMD["b"])
     return lb.build()
 
 
@@ -169,50 +208,51 @@ def _inter_layer() -> Layer:
     lb = LayerBuilder("inter", list(INTER), list(PHASES))
     for name, phases in INTER_SOURCES.items():
         for k in phases:
-            lb.synapse(name, PHASES[k], 1.0, _OR_E)
-        lb.neuron(name, _OR_B)
-    for name, of in (("dz_off", "dz"), ("jaw_off", "Jaw")):
-        for k in INTER_SOURCES[of]:
-            lb.synapse(name, PHASES[k], 1.0, _NOT_E)
-        lb.neuron(name, _NOT_B)
+            lb.synapse(name, PHASES[k], 1.0, _OBJ["early"] if name == "Obj" else _OR_E)
+        lb.neuron(name, _OBJ["b"] if name == "Obj" else _OR_B)
+    for k in INTER_SOURCES["Tar"]:
+        lb.synapse("Obj", PHASES[k], _OBJ["late_g"], _OBJ["late"])
+    for name, of in COMPLEMENTS.items():
+        lb.mirror(name, of)
     return lb.build()
 
 
 def _gate_layer() -> Layer:
-    """Position relays: x_obj = s(x_o) while Obj is on, else 0; x_obj_bar = 1 - x_obj."""
+    """``x_obj+`` = clip((x_o - x_g - off) / (1 + G off)) with off = obj_off: the exact
+    displacement when Obj is on, exactly 0 when it is off (|displacement| <= 1 encoded)."""
     lb = LayerBuilder("gate", gate_names(), [*INTER, *READINGS])
     for k, a in enumerate(AXES):
-        for src, reading in (("obj", READINGS[3 + k]), ("tar", READINGS[6 + k])):
-            gate = "Obj" if src == "obj" else "Tar"
-            lb.current(f"{a}_{src}", reading, 2.0)
-            lb.synapse(f"{a}_{src}", gate, 1.0, 3.0)
-            lb.neuron(f"{a}_{src}", -3.0)
-            lb.current(f"{a}_{src}_bar", reading, -2.0)
-            lb.synapse(f"{a}_{src}_bar", gate, 1.0, -2.0)
-            lb.neuron(f"{a}_{src}_bar", 4.0)
-        lb.current(f"{a}_hold", READINGS[k], 1.0)
-        lb.current(f"{a}_hold_bar", READINGS[k], -1.0)
-        for gate in ("Obj", "Tar"):
-            lb.synapse(f"{a}_hold", gate, 1.0, -2.0)
-            lb.synapse(f"{a}_hold_bar", gate, 1.0, 3.0)
-        lb.neuron(f"{a}_hold", 0.0)
-        lb.neuron(f"{a}_hold_bar", 1.0)
+        for src, offset in (("obj", 3), ("tar", 6)):
+            for s, sign in (("+", 1.0), ("-", -1.0)):
+                name = f"{a}_{src}{s}"
+                lb.current(name, READINGS[offset + k], sign)
+                lb.current(name, READINGS[k], -sign)
+                lb.synapse(name, GATES[src], _SHUNT_G, -1.0 / _SHUNT_G)
+                lb.neuron(name, 0.0)
+                lb.mirror(f"{name}_bar", name)
     return lb.build()
 
 
 def _motor_layer(th: Thresholds) -> Layer:
-    """Sum of the active relay of each axis (relay pairs keep the conductance constant)."""
+    """x_c = x_g + the four relayed displacement parts (+ dz h for z_c). Every relay comes
+    with its complement through equal conductances, so the synaptic conductance is constant
+    (D = 1 + number of pairs) and the steady state is exactly that sum."""
     lb = LayerBuilder("motor", list(MOTOR), [*INTER, *READINGS, *gate_names()])
     for k, a in enumerate(AXES):
         motor = MOTOR[k]
-        denom = 1.0 + len(SOURCES) + (1.0 if a == "z" else 0.0)
+        pairs = 2 * len(SOURCES) + (1 if a == "z" else 0)
+        denom = 1.0 + pairs
+        lb.current(motor, READINGS[k], denom)
         for src in SOURCES:
-            lb.synapse(motor, f"{a}_{src}", 1.0, denom)
-            lb.synapse(motor, f"{a}_{src}_bar", 1.0, 0.0)
+            lb.synapse(motor, f"{a}_{src}+", 1.0, denom)
+            lb.synapse(motor, f"{a}_{src}+_bar", 1.0, 0.0)
+            lb.synapse(motor, f"{a}_{src}-", 1.0, 0.0)
+            lb.synapse(motor, f"{a}_{src}-_bar", 1.0, denom)
         if a == "z":
             lb.synapse(motor, "dz", 1.0, denom * th.hover_m / POSITION_SPAN_M)
             lb.synapse(motor, "dz_off", 1.0, 0.0)
-        lb.neuron(motor, 0.0, tau=MOTOR_TAU_S[k] * denom)
+        # The negative parts enter through their complements: -denom per source cancels 1.
+        lb.neuron(motor, -denom * len(SOURCES), tau=MOTOR_TAU_S[k] * denom)
     lb.synapse("Jaw_c", "Jaw", 1.0, 2.0)
     lb.synapse("Jaw_c", "jaw_off", 1.0, 0.0)
     lb.neuron("Jaw_c", 0.0, tau=MOTOR_TAU_S[3] * 2.0)

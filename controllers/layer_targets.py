@@ -20,7 +20,16 @@ from controllers.encoding import (
     Thresholds,
     encode,
 )
-from controllers.grasper_design import AXES, EXIT_LITERAL, INTER_SOURCES, MOTOR_TAU_S, PHASES
+from controllers.grasper_design import (
+    AXES,
+    COMMANDS,
+    COMPLEMENTS,
+    EXIT_LITERAL,
+    INTER_SOURCES,
+    MOTOR_TAU_S,
+    PHASES,
+    phase_of,
+)
 
 FloatArray = NDArray[np.float64]
 Columns = dict[str, FloatArray]
@@ -80,34 +89,46 @@ def transition_targets(cols: Columns) -> Columns:
 
 
 def command_targets(cols: Columns) -> Columns:
-    """Next phase: entered when the predecessor is done, kept until the phase itself is."""
+    """Next state: phase k is entered when k-1 is done and kept until phase k+1 was active.
+
+    ``cols[cmd]`` is the previous activity. A hand-over takes one step of overlap: the step
+    done_k fires, phase k+1 switches on while phase k is still on; phase k goes off at the
+    next step. The last neuron, done (phase IX), is kept until reset.
+    """
     out = {}
-    for k, phase in enumerate(PHASES):
+    for k, cmd in enumerate(COMMANDS):
         enter = cols[f"{PHASES[k - 1]}_done"] > 0.5 if k > 0 else False
-        stay = (cols[phase] > 0.5) & (cols[f"{phase}_done"] < 0.5)
-        out[phase] = (enter | stay).astype(float)
+        stay = cols[cmd] > 0.5
+        if k + 1 < len(COMMANDS):
+            stay = stay & (cols[COMMANDS[k + 1]] < 0.5)
+        out[cmd] = (enter | stay).astype(float)
     return out
 
 
 def inter_targets(cols: Columns) -> Columns:
+    """OR of each interneuron's phases; Obj also needs every phase of the Tar half silent."""
     out = {
         name: (np.max(np.stack([cols[PHASES[k]] for k in ks]), axis=0) > 0.5).astype(float)
         for name, ks in INTER_SOURCES.items()
     }
-    out["dz_off"] = 1.0 - out["dz"]
-    out["jaw_off"] = 1.0 - out["Jaw"]
+    out["Obj"] = out["Obj"] * (1.0 - out["Tar"])
+    for name, of in COMPLEMENTS.items():
+        out[name] = 1.0 - out[of]
     return out
 
 
 def gate_targets(cols: Columns) -> Columns:
-    """Relays in encoded units: the source's position while its gate is on, else 0."""
+    """Relays in encoded units: the displacement's positive / negative part grasper ->
+    source while the source's gate is on, else 0; ``*_bar`` = 1 - relay."""
     s = dict(zip(READINGS, np.moveaxis(encode(_readings(cols)), -1, 0), strict=True))
-    obj, tar = cols["Obj"] > 0.5, cols["Tar"] > 0.5
     out = {}
     for a in AXES:
-        for src, on, who in (("obj", obj, "o"), ("tar", tar, "t"), ("hold", ~obj & ~tar, "g")):
-            out[f"{a}_{src}"] = np.where(on, s[f"{a}_{who}"], 0.0)
-            out[f"{a}_{src}_bar"] = 1.0 - out[f"{a}_{src}"]
+        for src, gate, who in (("obj", "Obj", "o"), ("tar", "Tar", "t")):
+            on = cols[gate] > 0.5
+            d = s[f"{a}_{who}"] - s[f"{a}_g"]
+            for sign, part in (("+", d), ("-", -d)):
+                out[f"{a}_{src}{sign}"] = np.where(on, np.clip(part, 0.0, 1.0), 0.0)
+                out[f"{a}_{src}{sign}_bar"] = 1.0 - out[f"{a}_{src}{sign}"]
     return out
 
 
@@ -139,19 +160,17 @@ def _readings(cols: Columns) -> FloatArray:
 
 
 def reference_step(
-    readings: FloatArray, phase: NDArray[np.int64], th: Thresholds
-) -> tuple[NDArray[np.int64], FloatArray]:
-    """The specification end to end: next phase (1..9) and steady commands (m, m, m, mm)."""
+    readings: FloatArray, prev: Columns, th: Thresholds
+) -> tuple[Columns, NDArray[np.int64], FloatArray]:
+    """The specification end to end from the previous command activities ``prev``: the next
+    command activities, the phase they report (1..9) and steady commands (m, m, m, mm)."""
     r = {name: readings[..., i] for i, name in enumerate(READINGS)}
     det = detector_targets(receptor_targets(r, th))
-    prev = {p: (phase == k + 1) * 1.0 for k, p in enumerate(PHASES)}
     done = transition_targets({**det, **prev})
     cmd = command_targets({**prev, **done})
-    nxt = np.full(phase.shape, 9)
-    for k, p in enumerate(PHASES):
-        nxt = np.where(cmd[p] > 0.5, k + 1, nxt)
     inter = inter_targets(cmd)
     motor = motor_targets({**inter, **r}, th)
     act = np.stack([motor[m] for m in ("x_c", "y_c", "z_c")], axis=-1)
     pos = POSITION_ORIGIN + POSITION_SPAN_M * act
-    return nxt, np.concatenate([pos, motor["Jaw_c"][..., None] * JAW_MAX_MM], axis=-1)
+    phase = phase_of(np.stack([cmd[c] for c in COMMANDS], axis=-1))
+    return cmd, phase, np.concatenate([pos, motor["Jaw_c"][..., None] * JAW_MAX_MM], axis=-1)

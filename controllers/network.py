@@ -128,6 +128,17 @@ class LayerBuilder:
         i = self._row[name]
         self.b[i], self.E_lo[i], self.E_hi[i], self.tau[i] = bias, e_lo, e_hi, tau
 
+    def mirror(self, name: str, of: str) -> None:
+        """Make ``name`` the exact complement of ``of`` (activity 1 - y, E_lo = 0, E_hi = 1).
+
+        Same conductances, reversal potentials 1 - E and bias 1 - b give the potential
+        1 - U over the same denominator, and clip(1 - U, 0, 1) = 1 - clip(U, 0, 1).
+        """
+        i, j = self._row[name], self._row[of]
+        self.V[i] = self.V[j]
+        self.W[i] = self.V[j] - self.W[j]
+        self.b[i] = 1.0 - self.b[j]
+
     def build(self) -> Layer:
         return Layer(
             self.name,

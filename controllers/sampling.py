@@ -23,7 +23,7 @@ from controllers.encoding import (
     Thresholds,
     encode,
 )
-from controllers.grasper_design import PHASES
+from controllers.grasper_design import COMMANDS
 from controllers.layer_targets import (
     Columns,
     command_targets,
@@ -66,16 +66,27 @@ def sample_readings(n: int, rng: np.random.Generator, th: Thresholds) -> FloatAr
     return np.concatenate([grasper, obj, tar, np.clip(forces, 0.0, None)], axis=1)
 
 
-def one_hot_phases(phase: NDArray[np.int64]) -> Columns:
-    """Command activities for phases 1..9 (9 = done: all silent)."""
-    return {p: (phase == k + 1) * 1.0 for k, p in enumerate(PHASES)}
+COMMAND_STATES = 2 * len(COMMANDS) - 1
+"""State k < 9: phase k + 1 alone; state 9 + j: the hand-over of phase j + 1 to j + 2."""
+
+
+def command_states(state: NDArray[np.int64]) -> Columns:
+    """Command activities for sampled states 0..16 (see ``COMMAND_STATES``)."""
+    n = len(COMMANDS)
+    single = state < n
+    first = np.where(single, state, state - n)
+    return {c: ((first == k) | (~single & (first + 1 == k))) * 1.0 for k, c in enumerate(COMMANDS)}
+
+
+def sample_command_states(n: int, rng: np.random.Generator) -> Columns:
+    return command_states(rng.integers(0, COMMAND_STATES, n))
 
 
 def layer_columns(n: int, rng: np.random.Generator, th: Thresholds) -> Columns:
     """Every layer's specified activities for n sampled situations, by neuron name."""
     readings = sample_readings(n, rng, th)
     cols: Columns = {name: readings[:, i] for i, name in enumerate(READINGS)}
-    prev = one_hot_phases(rng.integers(1, 10, n))
+    prev = sample_command_states(n, rng)
     cols.update(receptor_targets(cols, th))
     cols.update(detector_targets(cols))
     done = transition_targets({**cols, **prev})
@@ -95,7 +106,7 @@ def layer_arrays(
     """(inputs (n, m), labels (n, k)) of one layer; sensor inputs as currents s."""
     # The sequencer reads its own previous activity: teacher-forced with the sampled phase.
     sequencer = name in ("transition", "command")
-    lookup = {p: cols[f"{p}@prev"] for p in PHASES} if sequencer else {}
+    lookup = {c: cols[f"{c}@prev"] for c in COMMANDS} if sequencer else {}
     s = encode(np.stack([cols[r] for r in READINGS], axis=-1))
     for i, r in enumerate(READINGS):
         lookup[r] = s[:, i]

@@ -8,9 +8,11 @@ import pytest
 from controllers import ControllerInput, GrasperController, ObservationError, ParameterError
 from controllers.batched import BatchedGrasperController
 from controllers.evaluation import run_layers
-from controllers.grasper_design import PHASES
+from controllers.grasper_design import COMMANDS, INTER, gate_names
+from controllers.sampling import command_states
+from controllers.scripted import phase_order, run_pick_and_place
 from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
-from tests.controllers.scripted_rig import phase_order, run_pick_and_place
+from tests.controllers.envelope import trajectory_hull_gaps
 
 PAPER_TASK = ((0.1, -0.2, -0.05), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
 TASKS = [
@@ -33,8 +35,11 @@ def test_scripted_pick_and_place_runs_phases_in_order(
     trace = run_pick_and_place(ctl, start, obj, target)
     assert phase_order(trace.phases) == list(range(1, 10))
     phases = np.array(trace.phases)
-    grasper = np.array(trace.grasper)
+    grasper = trace.grasper
     cmds = np.array(trace.commands)
+    # The commands never leave the hull of where the grasper was, the object and the target.
+    gaps = trajectory_hull_gaps(cmds[:, :3], grasper, np.array(obj), np.array(target))
+    assert gaps.max() < 1e-9
     # Phases I-II bring the grasper to the object; phases V-VI to the target.
     reach = np.flatnonzero(phases == 3)[0]
     assert np.abs(grasper[reach] - obj).max() < 0.01
@@ -58,12 +63,16 @@ def test_done_holds_position_until_reset(ctl: GrasperController) -> None:
     start, obj, target = PAPER_TASK
     trace = run_pick_and_place(ctl, start, obj, target)
     g = trace.grasper[-1]
-    for _ in range(20):
-        cmd = ctl.step([*g, *obj, *target, 0.0, 0.0, 0.0])
-        assert ctl.phase == 9 and ctl.phase_name == "done"
-    assert np.abs(np.array([cmd.x_c, cmd.y_c, cmd.z_c]) - g).max() < 1e-3
+    for far in (g, np.array(obj), np.array([0.2, -0.2, -0.1])):  # even at the object: done
+        for _ in range(20):
+            cmd = ctl.step([*far, *obj, *target, 0.0, 0.0, 0.0])
+            assert ctl.phase == 9 and ctl.phase_name == "done"
+        assert np.abs(np.array([cmd.x_c, cmd.y_c, cmd.z_c]) - far).max() < 1e-3
+    assert ctl.activities["done"] == 1.0
     ctl.reset()
     assert ctl.phase == 1 and ctl.phase_name == "move_to_object"
+    ctl.reset(9)
+    assert ctl.phase == 9
 
 
 def test_grip_force_held_at_threshold_never_loses_the_sequence(ctl: GrasperController) -> None:
@@ -106,7 +115,7 @@ def test_compiled_step_matches_layer_by_layer_reference(ctl: GrasperController) 
         )
         ctl.reset(phase)
         ctl.step(readings)
-        ref = run_layers(layers[:-1], readings[None, :], np.array([phase]))
+        ref = run_layers(layers[:-1], readings[None, :], command_states(np.array([phase - 1])))
         acts = ctl.activities
         for name, value in ref.items():
             if name in acts:
@@ -118,7 +127,7 @@ def test_activities_name_every_neuron_in_layer_order(ctl: GrasperController) -> 
     ctl.step(ControllerInput((0.0, 0.0, -0.1), (0.0, 0.0, -0.3), (0.1, 0.1, -0.3), (0, 0, 0)))
     acts = ctl.activities
     names = list(acts)
-    assert len(names) == 32 + 8 + 8 + 8 + 6 + 18 + 4
+    assert len(names) == 32 + 8 + 9 + 8 + 8 + 24 + 4
     assert names[32:40] == [
         "obj_far",
         "obj_away",
@@ -129,7 +138,8 @@ def test_activities_name_every_neuron_in_layer_order(ctl: GrasperController) -> 
         "grip",
         "free",
     ]
-    assert names[40:48] == list(PHASES)
+    assert names[40:49] == list(COMMANDS)
+    assert names[57:65] == list(INTER) and names[65:89] == gate_names()
     assert names[-4:] == ["x_c", "y_c", "z_c", "Jaw_c"]
     assert all(0.0 <= v <= 1.0 for v in acts.values())
     assert len(ctl.weights_sha256) == 64

@@ -12,9 +12,9 @@ import pytest
 from controllers import GrasperController, WeightsError
 from controllers.encoding import Thresholds
 from controllers.grasper_design import analytic_layers
+from controllers.scripted import phase_order, run_pick_and_place
 from controllers.training import TrainingConfig, train_all, train_and_save
 from controllers.weights_io import DEFAULT_WEIGHTS, sha256_of
-from tests.controllers.scripted_rig import phase_order, run_pick_and_place
 
 
 def test_small_retrain_from_random_conductances_learns_the_logic_layers() -> None:
