@@ -1,13 +1,18 @@
 """The ``grasper`` command: the composition root that wires every layer together.
 
 ``cli`` is the only package allowed to import ``server``; nothing imports ``cli``.
-Each subcommand lives in its own module and imports its heavy dependencies lazily so
-that ``grasper --help`` stays fast.
+Each subcommand lives in its own module and imports its heavy dependencies (torch,
+PyBullet, FastAPI) inside the command, so that ``grasper --help`` stays fast.
 """
 
 from __future__ import annotations
 
 import typer
+
+from cli import devices
+from cli.serve import serve
+from cli.sim import sim
+from cli.train import train
 
 app = typer.Typer(
     name="grasper",
@@ -15,3 +20,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
 )
+app.command()(serve)
+app.command()(sim)
+app.command()(train)
+devices.register(app)

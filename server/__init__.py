@@ -1,0 +1,9 @@
+"""The supervisor service: trials over REST and WebSocket on the rigs, logged to SQLite.
+
+``app.create_app`` builds the FastAPI app; its lifespan runs a ``supervisor.Supervisor``
+that owns the trial log (``trial_store``, ``step_writer``), the live feeds (``feeds``), one
+``rig_session.RigSession`` per rig (each on its own thread and loop, ``rig_loop``) and the
+3D view (``viewer``). A trial is prepared and run by ``trial_runner`` through
+``sim.episode.run_episode``. Errors: ``errors`` (the package's tree, mapped to HTTP by
+``http_errors``). See docs/api.md.
+"""

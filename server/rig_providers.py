@@ -1,0 +1,238 @@
+"""Where a session's rig comes from, per kind.
+
+- ``sim``: a fresh ``sim.SimRig`` per trial, built for that trial's task (its scene holds
+  the object), closed after the trial.
+- ``virtual``: per trial, the virtual firmwares on pseudo-terminals in this process
+  (``devices.virtual_hardware.VirtualHardware``) acting on a ``sim.virtual_world.SimWorld`` of the
+  trial's task, and a ``HardwareRig`` opened on their ports: every byte of the hardware
+  path runs against physics.
+- ``hardware``: one ``HardwareRig`` on the configured serial ports, opened at start-up and
+  kept across trials (homing is slow); reopened if it dropped.
+
+``make_safe`` is the e-stop: it calls ``stop()`` on whatever rig is live now.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Protocol
+
+from devices.hardware_rig import HardwareRig, HardwareRigSettings
+from devices.rig import Rig, RigDescription
+from devices.virtual_hardware import VirtualHardware
+from devices.virtual_marlin import VirtualMarlinSettings
+from server.settings import ServerSettings
+from sim.rig import SimRig
+from sim.task import TaskSpec
+from sim.virtual_world import SimWorld
+
+log = logging.getLogger(__name__)
+
+
+class RigProvider(Protocol):
+    kind: str
+    persistent: bool
+    """True when the rig stays open between trials (hardware)."""
+
+    @property
+    def description(self) -> RigDescription: ...
+
+    @property
+    def connected(self) -> bool: ...
+
+    @property
+    def current(self) -> Rig | None:
+        """The rig a trial is using now (or the persistent rig), if any."""
+
+    async def open(self) -> None:
+        """Open a persistent rig at start-up (no-op for per-trial rigs)."""
+
+    async def acquire(self, task: TaskSpec) -> Rig:
+        """A connected rig ready for a trial of ``task``."""
+
+    async def release(self, rig: Rig, *, clean: bool) -> None:
+        """After a trial (``clean``: it ended normally): close it unless it is persistent."""
+
+    async def make_safe(self) -> None:
+        """E-stop: stop the live rig now."""
+
+    async def close(self) -> None:
+        """Shut down: make safe and close everything."""
+
+
+class SimProvider:
+    """A fresh simulated rig per trial."""
+
+    kind = "sim"
+    persistent = False
+
+    def __init__(self) -> None:
+        self._description = SimRig(TaskSpec()).description
+        self._current: Rig | None = None
+
+    @property
+    def description(self) -> RigDescription:
+        return self._description
+
+    @property
+    def connected(self) -> bool:
+        return True
+
+    @property
+    def current(self) -> Rig | None:
+        return self._current
+
+    async def open(self) -> None:
+        return None
+
+    async def acquire(self, task: TaskSpec) -> Rig:
+        rig = SimRig(task)
+        await rig.connect()
+        self._current = rig
+        return rig
+
+    async def release(self, rig: Rig, *, clean: bool) -> None:
+        self._current = None
+        await rig.close()
+
+    async def make_safe(self) -> None:
+        if self._current is not None:
+            await self._current.stop()
+
+    async def close(self) -> None:
+        if self._current is not None:
+            await self._current.close()
+            self._current = None
+
+
+class VirtualProvider:
+    """Per trial: virtual firmwares on ptys acting on the trial's world, and a HardwareRig."""
+
+    kind = "virtual"
+    persistent = False
+
+    def __init__(self, settings: HardwareRigSettings | None = None) -> None:
+        self.settings = settings or HardwareRigSettings()
+        s = self.settings
+        self._description = RigDescription(
+            kind="virtual",
+            name=f"{s.name} (virtual firmwares on pseudo-terminals)",
+            workspace=s.workspace,
+            max_speed_m_s=s.max_speed_m_s,
+            control_period_s=s.control_period_s,
+            realtime=True,
+            details={"muscle_calibration": s.calibration.profile_id, "world": "sim.SimWorld"},
+        )
+        self._current: HardwareRig | None = None
+        self._hardware: VirtualHardware | None = None
+        self._world: SimWorld | None = None
+
+    @property
+    def description(self) -> RigDescription:
+        return self._description
+
+    @property
+    def connected(self) -> bool:
+        return True
+
+    @property
+    def current(self) -> Rig | None:
+        return self._current
+
+    async def open(self) -> None:
+        return None
+
+    async def acquire(self, task: TaskSpec) -> Rig:
+        self._world = SimWorld(task, self.settings.frame)
+        start_mm = self.settings.frame.to_mm(task.start_position)
+        # The virtual board homes to the task's start, so the homing rig begins there.
+        board = VirtualMarlinSettings(start_mm=start_mm, home_mm=start_mm, seed=task.seed)
+        hardware = VirtualHardware(self._world, gantry=board)
+        ports = hardware.start()
+        self._hardware = hardware
+        rig = HardwareRig.from_ports(
+            ports.gantry, ports.regulator, kind="virtual", settings=self.settings
+        )
+        self._current = rig
+        try:
+            await rig.connect()
+        except BaseException:
+            await self._shutdown()
+            raise
+        return rig
+
+    async def release(self, rig: Rig, *, clean: bool) -> None:
+        await self._shutdown()
+
+    async def _shutdown(self) -> None:
+        rig, hardware, world = self._current, self._hardware, self._world
+        self._current = self._hardware = self._world = None
+        try:
+            if rig is not None:
+                await rig.close()
+        finally:
+            if hardware is not None:
+                hardware.stop()
+            if world is not None:
+                world.close()
+
+    async def make_safe(self) -> None:
+        if self._current is not None:
+            await self._current.stop()
+
+    async def close(self) -> None:
+        await self._shutdown()
+
+
+class HardwareProvider:
+    """The physical rig: opened once, kept across trials, re-homed after an unclean trial."""
+
+    kind = "hardware"
+    persistent = True
+
+    def __init__(self, gantry_port: str, regulator_port: str) -> None:
+        self.rig = HardwareRig.from_ports(gantry_port, regulator_port, kind="hardware")
+        self._needs_reconnect = False
+
+    @property
+    def description(self) -> RigDescription:
+        return self.rig.description
+
+    @property
+    def connected(self) -> bool:
+        return self.rig.connected
+
+    @property
+    def current(self) -> Rig | None:
+        return self.rig
+
+    async def open(self) -> None:
+        await self.rig.connect()
+
+    async def acquire(self, task: TaskSpec) -> Rig:
+        if self._needs_reconnect or not self.rig.connected:
+            await self.rig.connect()
+            self._needs_reconnect = False
+        return self.rig
+
+    async def release(self, rig: Rig, *, clean: bool) -> None:
+        # After an abort or a failure the gantry was quick-stopped (position lost).
+        self._needs_reconnect = not clean
+
+    async def make_safe(self) -> None:
+        self._needs_reconnect = True
+        await self.rig.stop()
+
+    async def close(self) -> None:
+        await self.rig.close()
+
+
+def build_provider(kind: str, settings: ServerSettings) -> RigProvider:
+    if kind == "sim":
+        return SimProvider()
+    if kind == "virtual":
+        return VirtualProvider()
+    if kind == "hardware":
+        assert settings.gantry_port and settings.regulator_port  # checked by the settings
+        return HardwareProvider(settings.gantry_port, settings.regulator_port)
+    raise ValueError(f"unknown rig kind {kind!r}")

@@ -1,0 +1,93 @@
+"""Typed settings of the supervisor: defaults < TOML config file < ``GRASPER_*`` env < CLI.
+
+The config file is ``grasper.toml`` in the working directory, or the file named by
+``GRASPER_CONFIG``; its keys are the field names below (``rig = "virtual"``,
+``gantry_port = "/dev/ttyUSB0"``, ...). Settings are validated as a whole: a host other
+than loopback without a token, or ``rig = "hardware"`` without both serial ports, is
+refused before anything starts.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, SecretStr, model_validator
+from pydantic_settings import (
+    BaseSettings,
+    PydanticBaseSettingsSource,
+    SettingsConfigDict,
+    TomlConfigSettingsSource,
+)
+
+RigName = Literal["sim", "virtual", "hardware"]
+CONFIG_ENV = "GRASPER_CONFIG"
+DEFAULT_CONFIG_FILE = Path("grasper.toml")
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+class ServerSettings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="GRASPER_", extra="forbid")
+
+    rig: RigName = Field(
+        "sim", description="the rig beside the simulated one: sim, virtual or hardware"
+    )
+    host: str = Field("127.0.0.1", description="address to bind; non-loopback needs a token")
+    port: int = Field(8000, ge=0, le=65535, description="TCP port (0: any free port)")
+    db: Path = Field(Path("data/grasper.sqlite"), description="SQLite file of the trial log")
+    token: SecretStr | None = Field(None, description="bearer token for mutations and streams")
+    gantry_port: str | None = Field(None, description="serial port of the Marlin gantry")
+    regulator_port: str | None = Field(None, description="serial port of the pressure regulator")
+    flush_interval_s: float = Field(0.25, gt=0, le=1.0, description="step log commit period")
+    viewer: bool = Field(True, description="serve the viser 3D view")
+    viewer_port: int = Field(8080, ge=0, le=65535, description="first port tried by the 3D view")
+
+    @model_validator(mode="after")
+    def _check_consistent(self) -> ServerSettings:
+        if not is_loopback(self.host) and self.token is None:
+            raise ValueError(
+                f"refusing to bind {self.host}: serving beyond this machine needs an access"
+                " token (--token or GRASPER_TOKEN); bind 127.0.0.1 to serve locally without one"
+            )
+        if self.token is not None and len(self.token.get_secret_value()) < 8:
+            raise ValueError("the access token must be at least 8 characters long")
+        if self.rig == "hardware" and not (self.gantry_port and self.regulator_port):
+            raise ValueError(
+                "rig 'hardware' needs both serial ports: --gantry PORT --regulator PORT"
+                " (or gantry_port / regulator_port in the config file)"
+            )
+        return self
+
+    @property
+    def rigs(self) -> tuple[RigName, ...]:
+        """The rigs this server runs: the simulated one always, plus the configured one."""
+        return ("sim",) if self.rig == "sim" else ("sim", self.rig)
+
+    @classmethod
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
+        named = os.environ.get(CONFIG_ENV)
+        if named and not Path(named).is_file():
+            raise FileNotFoundError(f"config file {named} (from {CONFIG_ENV}) does not exist")
+        config_file = Path(named) if named else DEFAULT_CONFIG_FILE
+        return (
+            init_settings,
+            env_settings,
+            TomlConfigSettingsSource(settings_cls, toml_file=config_file),
+        )

@@ -1,0 +1,271 @@
+"""A trial: from a validated request to its logged steps and recorded outcome.
+
+``prepare_trial`` runs in the request (no rig touched): it resolves the object, builds and
+validates the ``sim.task.TaskSpec`` against the rig's workspace and raises ``InvalidTrial``
+naming the field. ``TrialJob.execute`` runs on the rig's loop: it loads the controller,
+acquires the rig, records the full configuration, and drives ``sim.episode.run_episode``
+(the one step loop of the project) with the server's hooks: ``on_step`` logs (queued to
+the batched writer), broadcasts and updates the 3D view; ``pace`` is a ``DeadlinePacer``
+for real-time runs; ``stop`` is the abort event.
+
+When the user gives no start position (sim), the grasper starts 3 cm above and 10 cm
+beside the object in x and y (the paper's start relative to its cube), mirrored where that
+would leave the bed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+from devices.errors import DeviceError
+from devices.hardware_rig import HardwareRig
+from devices.rig import Rig, RigDescription, Workspace
+from server.errors import InvalidTrial
+from server.feeds import Feeds
+from server.models import TrialRequest
+from server.pacing import DeadlinePacer
+from server.rig_providers import RigProvider
+from server.rig_session import JobContext
+from server.step_writer import StepWriter
+from server.steps import STEP_COLUMNS, StepRow, to_message
+from server.summary import SummaryBuilder
+from server.trial_store import TrialStore
+from server.viewer import GantryViewer
+from sim.episode import EpisodeController, EpisodeResult, StepRecord, run_episode
+from sim.errors import InvalidPosition, TaskError
+from sim.geometry import HOVER_HEIGHT_M
+from sim.objects import PRESETS, ObjectSpec, preset
+from sim.rig import SimRig
+from sim.task import TaskSpec
+
+log = logging.getLogger(__name__)
+
+START_OFFSET_M = 0.10
+POSITION_FIELDS = ("object_position", "target_position", "start_position")
+
+
+def object_presets() -> dict[str, ObjectSpec]:
+    return dict(PRESETS)
+
+
+@dataclass(frozen=True, slots=True)
+class TrialServices:
+    store: TrialStore
+    writer: StepWriter
+    feeds: Feeds
+    viewer: GantryViewer | None
+    software_version: str
+
+
+def default_start(
+    object_position: tuple[float, float, float], ws: Workspace
+) -> tuple[float, float, float]:
+    x, y, z = object_position
+    sx = x - START_OFFSET_M if x - START_OFFSET_M >= ws.lower[0] else x + START_OFFSET_M
+    sy = y - START_OFFSET_M if y - START_OFFSET_M >= ws.lower[1] else y + START_OFFSET_M
+    return (sx, sy, min(z + HOVER_HEIGHT_M, ws.upper[2]))
+
+
+def _field_of(exc: TaskError) -> str:
+    if not isinstance(exc, InvalidPosition):
+        return "object"
+    text = str(exc)
+    found = [(text.find(f), f) for f in POSITION_FIELDS if f in text]
+    name = min(found)[1] if found else "object_position"
+    return f"options.{name}" if name == "start_position" else name
+
+
+def build_task(request: TrialRequest, workspace: Workspace) -> TaskSpec:
+    """The validated task of a request; ``InvalidTrial`` names the field at fault."""
+    try:
+        if isinstance(request.object, str):
+            obj = preset(request.object)
+        else:
+            o = request.object
+            obj = ObjectSpec(o.shape, o.size, o.mass_kg, o.friction)
+        start = request.options.start_position or default_start(request.object_position, workspace)
+        task = TaskSpec(
+            object=obj,
+            object_position=request.object_position,
+            target_position=request.target_position,
+            start_position=start,
+            seed=request.seed,
+            pneumatics=request.options.pneumatics,
+        )
+        task.validate(workspace=workspace)
+    except TaskError as exc:
+        raise InvalidTrial(_field_of(exc), str(exc)) from None
+    return task
+
+
+def prepare_trial(
+    request: TrialRequest, description: RigDescription, services: TrialServices
+) -> TrialJob:
+    if request.rig != "sim" and not request.realtime:
+        raise InvalidTrial("realtime", f"the {request.rig} rig always runs in real time")
+    task = build_task(request, description.workspace)
+    paced = request.realtime or description.realtime
+    config = {
+        "request": request.model_dump(mode="json"),
+        "task": task.to_dict(),
+        "realtime": paced,
+        "control_period_s": description.control_period_s,
+        "max_duration_s": request.options.max_duration_s,
+        "software_version": services.software_version,
+    }
+    return TrialJob(task, config, paced, description.control_period_s, services)
+
+
+@dataclass
+class StepRecorder:
+    """The ``on_step`` hook: one row per step to the writer, the feed and the 3D view."""
+
+    trial_id: int
+    neuron_names: list[str]
+    services: TrialServices
+    pacer: DeadlinePacer | None
+    seq: int = -1
+    summary: SummaryBuilder = field(default_factory=SummaryBuilder)
+    wall0: float = field(default_factory=time.monotonic)
+
+    def on_step(self, record: StepRecord) -> None:
+        self.seq += 1
+        acts = record.activities
+        sent = record.sent
+        obj = record.object_position or (None, None, None)
+        row: StepRow = (
+            self.seq,
+            record.t,
+            record.phase,
+            *record.inputs,
+            [acts[name] for name in self.neuron_names],
+            *record.motor,
+            sent.x,
+            sent.y,
+            sent.z,
+            sent.radial_contraction_mm,
+            record.muscle_pressure,
+            *record.jaw_pressures,
+            record.radial_contraction_mm,
+            *obj,
+            time.monotonic() - self.wall0,
+            int(self.pacer.last_overrun) if self.pacer else 0,
+        )
+        assert len(row) == len(STEP_COLUMNS)
+        svc = self.services
+        svc.writer.submit(self.trial_id, row)
+        message = to_message(row)
+        svc.feeds.publish(self.trial_id, self.seq, json.dumps({"type": "step", "step": message}))
+        if svc.viewer is not None:
+            svc.viewer.show_step(message)
+        self.summary.add(record.t, record.phase, record.jaw_forces, record.muscle_pressure)
+
+
+async def _yield_to_loop() -> None:
+    """The unpaced sim never suspends by itself: let the rig loop run e-stop and shutdown."""
+    await asyncio.sleep(0)
+
+
+def calibration_profiles(rig: Rig) -> dict[str, str]:
+    """Which calibrations turn the rig's readings into the logged forces and contraction.
+
+    The simulation uses the jaw model (Eq. 7) and the muscle model (Eq. 9) it was built
+    with; the hardware path uses the muscle calibration and the pressure force proxy.
+    """
+    if isinstance(rig, SimRig):
+        return {"jaw": rig.scene.jaw.profile_id, "muscle": rig.scene.muscle_cal.profile_id}
+    if isinstance(rig, HardwareRig):
+        proxy = rig.settings.force_proxy
+        return {
+            "muscle": rig.settings.calibration.profile_id,
+            "jaw_force": f"proxy {proxy.gain_n_per_psi:g} N/psi above"
+            f" {proxy.threshold_psig:g} psi over the held pressure",
+        }
+    return {}
+
+
+@dataclass
+class TrialJob:
+    task: TaskSpec
+    config: dict[str, Any]
+    paced: bool
+    period_s: float
+    services: TrialServices
+
+    async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
+        from controllers import PHASE_NAMES, ControllerError, GrasperController
+
+        svc, trial_id = self.services, ctx.job_id
+        rig: Rig | None = None
+        recorder: StepRecorder | None = None
+        status: str = "failed"
+        reason: str | None = "the trial did not start"
+        result: EpisodeResult | None = None
+        try:
+            controller = GrasperController.load()
+            rig = await provider.acquire(self.task)
+            names = list(controller.activities)
+            config = {
+                **self.config,
+                "rig": {
+                    "kind": rig.description.kind,
+                    "name": rig.description.name,
+                    "details": dict(rig.description.details),
+                },
+                "controller": {
+                    "weights_sha256": controller.weights_sha256,
+                    "command_neurons": [n for n in PHASE_NAMES if n in names],
+                },
+                "calibration_profiles": calibration_profiles(rig),
+            }
+            svc.store.record_run(trial_id, names, config)
+            svc.feeds.open(trial_id)
+            if svc.viewer is not None:
+                t = self.task.to_dict()
+                svc.viewer.show_task(t["object"], t["object_position"], t["target_position"])
+            pacer = DeadlinePacer(self.period_s, label=f"trial {trial_id}") if self.paced else None
+            recorder = StepRecorder(trial_id, names, svc, pacer)
+            result = await run_episode(
+                rig,
+                cast(EpisodeController, controller),  # structurally one; see the report
+                self.task,
+                dt=self.period_s,
+                max_time_s=float(self.config["max_duration_s"]),
+                on_step=recorder.on_step,
+                pace=pacer.wait if pacer else _yield_to_loop,
+                stop=ctx.abort_event,
+                keep_steps=False,
+            )
+            requested = ctx.abort_outcome
+            if requested is not None:
+                status, reason = requested[0], f"{requested[1]} ({result.reason})"
+            elif result.success:
+                status, reason = "succeeded", None
+            else:
+                status, reason = "failed", result.reason
+        except (DeviceError, ControllerError, TaskError, OSError) as exc:
+            status, reason = "failed", f"{type(exc).__name__}: {exc}"
+        except Exception as exc:
+            log.exception("trial %d crashed", trial_id)
+            status, reason = "failed", f"internal error: {type(exc).__name__}: {exc}"
+        finally:
+            if rig is not None:
+                try:
+                    await provider.release(rig, clean=status == "succeeded")
+                except (DeviceError, OSError) as exc:
+                    log.error("releasing rig %s after trial %d: %s", provider.kind, trial_id, exc)
+            svc.writer.sync()
+            summary = None
+            if recorder is not None:
+                summary = recorder.summary.result(
+                    success=status == "succeeded", pacer=recorder.pacer, episode=result
+                )
+            svc.store.finish(
+                trial_id, status, reason, summary, summary["overruns"] if summary else 0
+            )
+            svc.feeds.close(trial_id)

@@ -1,0 +1,250 @@
+"""The trial log: trials, their configuration and outcome, and reading their steps.
+
+Writes (few: a trial's creation and status changes) go through one connection under a
+lock. Reads use one connection per thread, without any lock: in WAL mode readers never
+wait for the writer, so twenty clients polling the list do not queue behind each other.
+Steps are written by ``StepWriter`` on its own connection; long exports open a connection
+of their own.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import sqlite_utils
+
+from server import db as dbmod
+from server.steps import STEP_COLUMNS, from_db
+
+FINAL_STATUSES = ("succeeded", "failed", "aborted", "interrupted")
+_STEP_SELECT = ", ".join(STEP_COLUMNS)
+
+
+def utc_now() -> str:
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+@dataclass(frozen=True, slots=True)
+class TrialRow:
+    id: int
+    rig: str
+    status: str
+    reason: str | None
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+    config: dict[str, Any]
+    neuron_names: list[str]
+    summary: dict[str, Any] | None
+    overruns: int
+
+    @classmethod
+    def from_record(cls, r: dict[str, Any]) -> TrialRow:
+        return cls(
+            id=r["id"],
+            rig=r["rig"],
+            status=r["status"],
+            reason=r["reason"],
+            created_at=r["created_at"],
+            started_at=r["started_at"],
+            finished_at=r["finished_at"],
+            config=json.loads(r["config"]),
+            neuron_names=json.loads(r["neuron_names"]),
+            summary=json.loads(r["summary"]) if r["summary"] else None,
+            overruns=r["overruns"],
+        )
+
+
+class TrialStore:
+    def __init__(self, path: Path | str) -> None:
+        self.path = path
+        self._db = dbmod.connect(path, migrate=True)
+        self._lock = threading.Lock()
+        self._local = threading.local()
+        self._readers: list[sqlite_utils.Database] = []
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+            for reader in self._readers:
+                reader.close()
+            self._readers.clear()
+
+    def _reader(self) -> sqlite_utils.Database:
+        reader: sqlite_utils.Database | None = getattr(self._local, "db", None)
+        if reader is None:
+            reader = dbmod.connect(self.path)
+            self._local.db = reader
+            with self._lock:
+                self._readers.append(reader)
+        return reader
+
+    def _one(self, trial_id: int, db: sqlite_utils.Database | None = None) -> TrialRow | None:
+        rows = list((db or self._reader()).query("SELECT * FROM trials WHERE id = ?", [trial_id]))
+        return TrialRow.from_record(rows[0]) if rows else None
+
+    def create(self, rig: str, config: dict[str, Any], *, status: str = "queued") -> TrialRow:
+        with self._lock:
+            cursor = self._db.execute(
+                "INSERT INTO trials (rig, status, created_at, config) VALUES (?, ?, ?, ?)",
+                [rig, status, utc_now(), json.dumps(config)],
+            )
+            row = self._one(int(cursor.lastrowid or 0), self._db)
+        assert row is not None
+        return row
+
+    def get(self, trial_id: int) -> TrialRow | None:
+        return self._one(trial_id)
+
+    def list_trials(
+        self, *, status: str | None, rig: str | None, limit: int, offset: int
+    ) -> tuple[list[TrialRow], int]:
+        where, params = [], []
+        if status is not None:
+            where.append("status = ?")
+            params.append(status)
+        if rig is not None:
+            where.append("rig = ?")
+            params.append(rig)
+        clause = f"WHERE {' AND '.join(where)}" if where else ""
+        db = self._reader()
+        total = db.execute(f"SELECT count(*) FROM trials {clause}", params).fetchone()[0]
+        rows = db.query(
+            f"SELECT * FROM trials {clause} ORDER BY id DESC LIMIT ? OFFSET ?",
+            [*params, limit, offset],
+        )
+        return [TrialRow.from_record(r) for r in rows], int(total)
+
+    def set_running(self, trial_id: int) -> None:
+        """The trial holds its rig from now on (its run info follows from the rig thread)."""
+        with self._lock:
+            self._db.execute(
+                "UPDATE trials SET status = 'running', started_at = ? WHERE id = ?",
+                [utc_now(), trial_id],
+            )
+
+    def record_run(
+        self, trial_id: int, neuron_names: Sequence[str], config: dict[str, Any]
+    ) -> None:
+        """Store what is known once the run starts: neuron names and the full configuration."""
+        with self._lock:
+            self._db.execute(
+                "UPDATE trials SET status = 'running', started_at = COALESCE(started_at, ?),"
+                " neuron_names = ?, config = ? WHERE id = ?",
+                [utc_now(), json.dumps(list(neuron_names)), json.dumps(config), trial_id],
+            )
+
+    def finish(
+        self,
+        trial_id: int,
+        status: str,
+        reason: str | None,
+        summary: dict[str, Any] | None,
+        overruns: int = 0,
+    ) -> None:
+        if status not in FINAL_STATUSES:
+            raise ValueError(f"{status!r} is not a final trial status")
+        with self._lock:
+            self._db.execute(
+                "UPDATE trials SET status = ?, reason = ?, finished_at = ?, summary = ?,"
+                " overruns = ? WHERE id = ?",
+                [
+                    status,
+                    reason,
+                    utc_now(),
+                    json.dumps(summary) if summary is not None else None,
+                    overruns,
+                    trial_id,
+                ],
+            )
+
+    def mark_interrupted(self, reason_running: str, reason_queued: str) -> list[int]:
+        """Trials a dead process left ``running`` or ``queued`` become ``interrupted``."""
+        with self._lock, self._db.atomic():
+            ids = [
+                int(r["id"])
+                for r in self._db.query(
+                    "SELECT id FROM trials WHERE status IN ('running', 'queued') ORDER BY id"
+                )
+            ]
+            now = utc_now()
+            for status, reason in (("running", reason_running), ("queued", reason_queued)):
+                self._db.execute(
+                    "UPDATE trials SET status = 'interrupted', reason = ?, finished_at = ?"
+                    " WHERE status = ?",
+                    [reason, now, status],
+                )
+            return ids
+
+    def record_event(self, rig: str, kind: str, trial_id: int | None, detail: str) -> None:
+        with self._lock:
+            self._db.execute(
+                "INSERT INTO rig_events (rig, at, kind, trial_id, detail) VALUES (?, ?, ?, ?, ?)",
+                [rig, utc_now(), kind, trial_id, detail],
+            )
+
+    def events(self, rig: str, limit: int = 20) -> list[dict[str, Any]]:
+        return list(
+            self._reader().query(
+                "SELECT * FROM rig_events WHERE rig = ? ORDER BY id DESC LIMIT ?", [rig, limit]
+            )
+        )
+
+    def step_count(self, trial_id: int) -> int:
+        row = (
+            self._reader()
+            .execute("SELECT count(*) FROM steps WHERE trial_id = ?", [trial_id])
+            .fetchone()
+        )
+        return int(row[0])
+
+    def steps(
+        self,
+        trial_id: int,
+        *,
+        t_from: float | None = None,
+        t_to: float | None = None,
+        after_seq: int = -1,
+        up_to_seq: int | None = None,
+        limit: int = 1000,
+    ) -> list[dict[str, Any]]:
+        """Steps in ``seq`` order, optionally within a time range and a ``seq`` window."""
+        sql = f"SELECT {_STEP_SELECT} FROM steps WHERE trial_id = ? AND seq > ?"
+        params: list[Any] = [trial_id, after_seq]
+        if up_to_seq is not None:
+            sql += " AND seq <= ?"
+            params.append(up_to_seq)
+        if t_from is not None:
+            sql += " AND t >= ?"
+            params.append(t_from)
+        if t_to is not None:
+            sql += " AND t <= ?"
+            params.append(t_to)
+        sql += " ORDER BY seq LIMIT ?"
+        params.append(limit)
+        rows = self._reader().execute(sql, params).fetchall()
+        return [from_db(r) for r in rows]
+
+    def iter_step_rows(self, trial_id: int, batch: int = 2000) -> Iterator[tuple[Any, ...]]:
+        """Every stored step of a trial, read in pages on a private connection (for exports)."""
+        conn = dbmod.connect(self.path)
+        try:
+            last = -1
+            while True:
+                rows = conn.execute(
+                    f"SELECT {_STEP_SELECT} FROM steps WHERE trial_id = ? AND seq > ?"
+                    " ORDER BY seq LIMIT ?",
+                    [trial_id, last, batch],
+                ).fetchall()
+                if not rows:
+                    return
+                yield from rows
+                last = rows[-1][0]
+        finally:
+            conn.close()

@@ -1,0 +1,71 @@
+"""The viser 3D view (loopback, real port read back) and the deadline pacer's accounting."""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+import time
+
+import httpx
+import pytest
+
+from server.pacing import DeadlinePacer
+from server.viewer import GantryViewer
+
+
+def test_viewer_binds_loopback_and_reports_the_port_it_really_got() -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        busy_port = taken.getsockname()[1]
+        viewer = GantryViewer("127.0.0.1", busy_port)
+        try:
+            assert viewer.port != busy_port
+            assert viewer.url == f"http://127.0.0.1:{viewer.port}"
+            assert httpx.get(viewer.url, timeout=5).status_code == 200
+            viewer.show_task(
+                {"shape": "cylinder", "size": [0.045, 0.045, 0.036], "mass_kg": 0.5},
+                (0.0, 0.0, -0.315),
+                (0.15, 0.15, -0.335),
+            )
+            step = {
+                "x_g": 0.05,
+                "y_g": -0.02,
+                "z_g": -0.3,
+                "contraction_mm": 10.0,
+                "obj_x": 0.01,
+                "obj_y": 0.0,
+                "obj_z": -0.31,
+            }
+            viewer.show_step(step, force=True)
+            assert viewer._hub.position == pytest.approx((0.05, -0.02, -0.285))
+            assert viewer._object.position == pytest.approx((0.01, 0.0, -0.31))
+            moved = {**step, "x_g": 0.2}
+            viewer.show_step(moved)  # within 1/20 s of the last update: throttled
+            assert viewer._hub.position[0] == pytest.approx(0.05)
+        finally:
+            viewer.stop()
+
+
+async def test_pacer_keeps_deadlines_counts_overruns_and_reanchors() -> None:
+    # generous margins: the machine is shared, scheduling jitter reaches ~10 ms
+    pacer = DeadlinePacer(0.1, overrun_tolerance_s=0.03)
+    start = time.monotonic()
+    for _ in range(3):
+        await pacer.wait()
+    assert time.monotonic() - start == pytest.approx(0.3, abs=0.03)
+    assert pacer.overruns == 0
+    time.sleep(0.16)  # this step overran its deadline by ~60 ms
+    await pacer.wait()
+    assert pacer.overruns == 1 and pacer.last_overrun
+    time.sleep(0.35)  # more than a whole period late: the schedule restarts from now
+    await pacer.wait()
+    assert pacer.overruns == 2
+    t0 = time.monotonic()
+    await pacer.wait()
+    assert time.monotonic() - t0 == pytest.approx(0.1, abs=0.03)
+    assert not pacer.last_overrun
+    assert len(pacer.errors_s) == 6 and pacer.p99_error_ms() >= 150.0
+    with pytest.raises(ValueError, match="positive"):
+        DeadlinePacer(0.0)
+    await asyncio.sleep(0)
