@@ -35,6 +35,7 @@ from typing import Any
 
 import websockets
 
+from controllers import GrasperController
 from server.pacing import DeadlinePacer
 from server.step_writer import StepWriter
 from server.steps import STEP_COLUMNS
@@ -43,7 +44,8 @@ from tests.server.harness import ServerProcess
 
 CLIENTS = 20
 SUBSCRIBERS = 20
-NEURONS = 84
+NEURONS = len(GrasperController.load().activities)
+"""Activities per logged step: every neuron of the shipped controller."""
 
 
 def _row(seq: int) -> tuple[Any, ...]:
