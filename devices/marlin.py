@@ -36,7 +36,7 @@ from devices.errors import (
 from devices.marlin_host import MarlinHost, Outcome, Reply
 from devices.marlin_lines import LineDecoder, parse_capabilities, parse_position
 from devices.marlin_settings import Capabilities, GantryLimits, MarlinTimeouts, SentMove
-from devices.serial_stream import SerialStream
+from devices.serial_stream import SerialStream, shut_down
 
 Vec3 = tuple[float, float, float]
 LONG_COMMANDS = ("G28", "G29", "M400", "M109", "M190")
@@ -183,13 +183,8 @@ class MarlinGantry:
 
     async def close(self) -> None:
         reader, self._reader = self._reader, None
-        if reader is not None:
-            reader.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await reader
         stream, self._stream = self._stream, None
-        if stream is not None:
-            await stream.close()
+        await shut_down(reader, stream)
         self._fail_waiter(NotConnected(f"the gantry on {self.port} was closed"))
         self._needs_handshake = True
         self.homed = False

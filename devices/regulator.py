@@ -43,7 +43,7 @@ from devices.regulator_protocol import (
     encode_command,
     make_command,
 )
-from devices.serial_stream import SerialStream
+from devices.serial_stream import SerialStream, shut_down
 
 
 @dataclass(frozen=True, slots=True)
@@ -236,13 +236,8 @@ class PneumaticRegulator:
 
     async def close(self) -> None:
         reader, self._reader = self._reader, None
-        if reader is not None:
-            reader.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await reader
         stream, self._stream = self._stream, None
-        if stream is not None:
-            await stream.close()
+        await shut_down(reader, stream)
 
     async def _transact(self, frame: bytes) -> Pressures:
         invalid: str | None = None

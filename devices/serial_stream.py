@@ -65,3 +65,13 @@ class SerialStream:
         self._writer.close()
         with contextlib.suppress(serial.SerialException, OSError):
             await self._writer.wait_closed()
+
+
+async def shut_down(reader: asyncio.Task[None] | None, stream: SerialStream | None) -> None:
+    """Cancel a driver's reader task, then close its stream; either may already be gone."""
+    if reader is not None:
+        reader.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await reader
+    if stream is not None:
+        await stream.close()
