@@ -60,14 +60,13 @@ class RigProvider(Protocol):
         """Shut down: make safe and close everything."""
 
 
-class SimProvider:
-    """A fresh simulated rig per trial."""
+class _PerTrialProvider:
+    """What the per-trial providers share: a fixed description, the live rig, the e-stop."""
 
-    kind = "sim"
     persistent = False
 
-    def __init__(self) -> None:
-        self._description = SimRig(TaskSpec()).description
+    def __init__(self, description: RigDescription) -> None:
+        self._description = description
         self._current: Rig | None = None
 
     @property
@@ -85,6 +84,19 @@ class SimProvider:
     async def open(self) -> None:
         return None
 
+    async def make_safe(self) -> None:
+        if self._current is not None:
+            await self._current.stop()
+
+
+class SimProvider(_PerTrialProvider):
+    """A fresh simulated rig per trial."""
+
+    kind = "sim"
+
+    def __init__(self) -> None:
+        super().__init__(SimRig(TaskSpec()).description)
+
     async def acquire(self, task: TaskSpec) -> Rig:
         rig = SimRig(task)
         await rig.connect()
@@ -95,52 +107,33 @@ class SimProvider:
         self._current = None
         await rig.close()
 
-    async def make_safe(self) -> None:
-        if self._current is not None:
-            await self._current.stop()
-
     async def close(self) -> None:
         if self._current is not None:
             await self._current.close()
             self._current = None
 
 
-class VirtualProvider:
+class VirtualProvider(_PerTrialProvider):
     """Per trial: virtual firmwares on ptys acting on the trial's world, and a HardwareRig."""
 
     kind = "virtual"
-    persistent = False
 
     def __init__(self, settings: HardwareRigSettings | None = None) -> None:
         self.settings = settings or HardwareRigSettings()
         s = self.settings
-        self._description = RigDescription(
-            kind="virtual",
-            name=f"{s.name} (virtual firmwares on pseudo-terminals)",
-            workspace=s.workspace,
-            max_speed_m_s=s.max_speed_m_s,
-            control_period_s=s.control_period_s,
-            realtime=True,
-            details={"muscle_calibration": s.calibration.profile_id, "world": "sim.SimWorld"},
+        super().__init__(
+            RigDescription(
+                kind="virtual",
+                name=f"{s.name} (virtual firmwares on pseudo-terminals)",
+                workspace=s.workspace,
+                max_speed_m_s=s.max_speed_m_s,
+                control_period_s=s.control_period_s,
+                realtime=True,
+                details={"muscle_calibration": s.calibration.profile_id, "world": "sim.SimWorld"},
+            )
         )
-        self._current: HardwareRig | None = None
         self._hardware: VirtualHardware | None = None
         self._world: SimWorld | None = None
-
-    @property
-    def description(self) -> RigDescription:
-        return self._description
-
-    @property
-    def connected(self) -> bool:
-        return True
-
-    @property
-    def current(self) -> Rig | None:
-        return self._current
-
-    async def open(self) -> None:
-        return None
 
     async def acquire(self, task: TaskSpec) -> Rig:
         self._world = SimWorld(task, self.settings.frame)
@@ -175,10 +168,6 @@ class VirtualProvider:
                 hardware.stop()
             if world is not None:
                 world.close()
-
-    async def make_safe(self) -> None:
-        if self._current is not None:
-            await self._current.stop()
 
     async def close(self) -> None:
         await self._shutdown()
