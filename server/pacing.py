@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
+from collections.abc import Awaitable, Callable
 
 log = logging.getLogger(__name__)
 
@@ -22,8 +23,19 @@ Only the rig's loop is paced, and it has nothing else to do in those 2 ms."""
 
 
 class DeadlinePacer:
+    """Deadline pacing on ``clock``; ``sleep`` / ``fine_sleep`` are the coarse (event-loop) and
+    fine (OS) waits. They default to the real ones; a test passes a simulated clock so the
+    accounting is checked exactly, whatever the host's scheduling does."""
+
     def __init__(
-        self, period_s: float, *, overrun_tolerance_s: float = 0.005, label: str = "loop"
+        self,
+        period_s: float,
+        *,
+        overrun_tolerance_s: float = 0.005,
+        label: str = "loop",
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], Awaitable[None]] = asyncio.sleep,
+        fine_sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         if period_s <= 0:
             raise ValueError(f"period must be positive, got {period_s}")
@@ -35,22 +47,23 @@ class DeadlinePacer:
         """Lateness of every wake-up after its deadline, seconds (>= 0)."""
         self._next: float | None = None
         self.last_overrun = False
+        self._clock, self._sleep, self._fine_sleep = clock, sleep, fine_sleep
 
     def start(self) -> None:
-        self._next = time.monotonic() + self.period_s
+        self._next = self._clock() + self.period_s
 
     async def wait(self) -> None:
         """Sleep until the next deadline (the first call starts the schedule)."""
         if self._next is None:
             self.start()
         assert self._next is not None
-        delay = self._next - time.monotonic()
+        delay = self._next - self._clock()
         if delay > FINE_SLEEP_S:
-            await asyncio.sleep(delay - FINE_SLEEP_S)
-        remaining = self._next - time.monotonic()
+            await self._sleep(delay - FINE_SLEEP_S)
+        remaining = self._next - self._clock()
         if remaining > 0:
-            time.sleep(remaining)  # the OS timer is finer than the event loop's (1 ms)
-        now = time.monotonic()
+            self._fine_sleep(remaining)  # the OS timer is finer than the event loop's (1 ms)
+        now = self._clock()
         late = max(now - self._next, 0.0)
         self.errors_s.append(late)
         self.last_overrun = late > self.overrun_tolerance_s

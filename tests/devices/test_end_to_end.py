@@ -8,9 +8,7 @@ compares its physical rig with its simulation (Fig. 9).
 
 from __future__ import annotations
 
-import asyncio
 import math
-import time
 
 import pytest
 
@@ -19,24 +17,11 @@ from devices.frame import GantryFrame
 from devices.hardware_rig import HardwareRig, HardwareRigSettings
 from devices.virtual_hardware import VirtualHardware
 from devices.virtual_marlin import VirtualMarlinSettings
+from server.pacing import DeadlinePacer
 from sim.episode import EpisodeResult, run_episode
 from sim.rig import SimRig
 from sim.task import TaskSpec
 from sim.virtual_world import SimWorld
-
-
-class DeadlinePacer:
-    """Sleeps to the next multiple of the control period (monotonic clock, no bursts)."""
-
-    def __init__(self, period_s: float) -> None:
-        self.period_s = period_s
-        self._next = time.monotonic() + period_s
-
-    async def __call__(self) -> None:
-        delay = self._next - time.monotonic()
-        if delay > 0:
-            await asyncio.sleep(delay)
-        self._next = max(self._next + self.period_s, time.monotonic())
 
 
 def durations(result: EpisodeResult) -> dict[str, float]:
@@ -65,7 +50,7 @@ async def test_cube_pick_and_place_over_the_virtual_rig_matches_the_simulation()
         )
         await rig.connect()
         virtual = await run_episode(
-            rig, controller, task, pace=DeadlinePacer(0.1), max_time_s=180.0, settle_s=0.0
+            rig, controller, task, pace=DeadlinePacer(0.1).wait, max_time_s=180.0, settle_s=0.0
         )
         await rig.close()
         placed = world.object_position()

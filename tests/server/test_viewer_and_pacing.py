@@ -47,25 +47,55 @@ def test_viewer_binds_loopback_and_reports_the_port_it_really_got() -> None:
             viewer.stop()
 
 
+class SimulatedClock:
+    """A monotonic clock that only moves when the pacer sleeps or a step 'works'."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def work(self, seconds: float) -> None:
+        self.now += seconds
+
+    async def sleep(self, seconds: float) -> None:
+        self.now += seconds
+
+    def pacer(self, period_s: float, **options: float) -> DeadlinePacer:
+        return DeadlinePacer(
+            period_s, clock=self, sleep=self.sleep, fine_sleep=self.work, **options
+        )
+
+
 async def test_pacer_keeps_deadlines_counts_overruns_and_reanchors() -> None:
-    # generous margins: the machine is shared, scheduling jitter reaches ~10 ms
-    pacer = DeadlinePacer(0.1, overrun_tolerance_s=0.03)
-    start = time.monotonic()
+    # A simulated clock: the accounting is exact, whatever the host's scheduling does.
+    clock = SimulatedClock()
+    pacer = clock.pacer(0.1, overrun_tolerance_s=0.03)
+    start = clock()
     for _ in range(3):
         await pacer.wait()
-    assert time.monotonic() - start == pytest.approx(0.3, abs=0.03)
+    assert clock() - start == pytest.approx(0.3, abs=0.03)
     assert pacer.overruns == 0
-    time.sleep(0.16)  # this step overran its deadline by ~60 ms
+    clock.work(0.16)  # this step overran its deadline by ~60 ms
     await pacer.wait()
     assert pacer.overruns == 1 and pacer.last_overrun
-    time.sleep(0.35)  # more than a whole period late: the schedule restarts from now
+    clock.work(0.35)  # more than a whole period late: the schedule restarts from now
     await pacer.wait()
     assert pacer.overruns == 2
-    t0 = time.monotonic()
+    t0 = clock()
     await pacer.wait()
-    assert time.monotonic() - t0 == pytest.approx(0.1, abs=0.03)
+    assert clock() - t0 == pytest.approx(0.1, abs=0.03)
     assert not pacer.last_overrun
     assert len(pacer.errors_s) == 6 and pacer.p99_error_ms() >= 150.0
     with pytest.raises(ValueError, match="positive"):
         DeadlinePacer(0.0)
+
+
+async def test_pacer_waits_on_the_real_clock() -> None:
+    pacer = DeadlinePacer(0.02)
+    start = time.monotonic()
+    await pacer.wait()
+    assert time.monotonic() - start >= 0.02 - 1e-6
+    assert len(pacer.errors_s) == 1 and pacer.errors_s[0] >= 0.0
     await asyncio.sleep(0)
