@@ -36,11 +36,11 @@ from typing import Any
 import websockets
 
 from controllers import GrasperController
+from harness.server_process import ServerProcess
 from server.pacing import DeadlinePacer
 from server.step_writer import StepWriter
 from server.steps import STEP_COLUMNS
 from server.trial_store import TrialStore
-from tests.server.harness import ServerProcess
 
 CLIENTS = 20
 SUBSCRIBERS = 20

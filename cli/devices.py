@@ -74,7 +74,7 @@ def gantry(port: PortOption, baud: BaudOption = 115200) -> None:
 
 
 async def _with_gantry(action: Callable[[Any], Awaitable[T]]) -> T:
-    from devices.marlin import MarlinGantry
+    from devices.marlin.driver import MarlinGantry
 
     driver = MarlinGantry(_gantry_options["port"], baudrate=_gantry_options["baudrate"])
     try:
@@ -157,7 +157,7 @@ def regulator(port: PortOption, baud: BaudOption = 115200) -> None:
 
 
 async def _with_regulator(action: Callable[[Any], Awaitable[T]]) -> T:
-    from devices.regulator import PneumaticRegulator
+    from devices.regulator.driver import PneumaticRegulator
 
     driver = PneumaticRegulator(_regulator_options["port"], baudrate=_regulator_options["baudrate"])
     try:
@@ -177,7 +177,7 @@ def _pressures(reading: Any) -> dict[str, float]:
 
 
 def _sent(sent: Any) -> dict[str, Any]:
-    from devices.regulator_protocol import Port
+    from devices.regulator.protocol import Port
 
     return {
         "actions": {p.name.lower(): sent.command.actions[p].name for p in Port},
@@ -208,7 +208,7 @@ def regulator_set(
     ] = False,
 ) -> None:
     """Regulate one port to PSI (within the driver's pressure limits)."""
-    from devices.virtual_regulator import port_of
+    from devices.regulator.protocol import port_of
 
     try:
         port = port_of(port_name)
@@ -267,9 +267,9 @@ def virtual_rig(
     """
     from devices.errors import ConfigurationError, DeviceError
     from devices.frame import GantryFrame
+    from devices.marlin.virtual import VirtualMarlinSettings
+    from devices.regulator.virtual import VirtualRegulatorSettings
     from devices.virtual_hardware import VirtualHardware
-    from devices.virtual_marlin import VirtualMarlinSettings
-    from devices.virtual_regulator import VirtualRegulatorSettings
     from devices.world import EmptyWorld, VirtualWorld
 
     marlin = VirtualMarlinSettings(latency_s=latency_ms / 1000.0, seed=seed)

@@ -15,15 +15,11 @@ on torch for batched training lives in ``controllers.sns_torch``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controllers.errors import ParameterError
-
-if TYPE_CHECKING:
-    from controllers.sns_torch import SNSLayer
 
 FloatArray = NDArray[np.float64]
 
@@ -153,12 +149,6 @@ class SNSNetwork:
         ``dtype=np.float32`` halves the memory traffic of large dense networks.
         """
         return SNSStepper(self, dtype)
-
-    def to_torch(self) -> SNSLayer:
-        """The same network as a batched, trainable torch module."""
-        from controllers.sns_torch import SNSLayer
-
-        return SNSLayer.from_network(self)
 
 
 class SNSStepper:

@@ -9,14 +9,11 @@ are clamped to V >= 0 after every optimiser step so the parameters stay physical
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import torch
 from torch import nn
 
-if TYPE_CHECKING:
-    from controllers.sns import SNSNetwork
+from controllers.sns import SNSNetwork
 
 
 def _param(value: np.ndarray) -> nn.Parameter:

@@ -27,10 +27,10 @@ from typing import Any, TypeVar
 from devices.calibration import ForceProxy, MuscleCalibration
 from devices.errors import DeviceError, NotConnected, PneumaticFault, SafetyLimitExceeded
 from devices.frame import GantryFrame
-from devices.marlin import MarlinGantry
-from devices.marlin_settings import GantryLimits, MarlinTimeouts
-from devices.regulator import PneumaticRegulator, PressureLimits, Pressures
-from devices.regulator_protocol import JAWS, Action, Port
+from devices.marlin.driver import MarlinGantry
+from devices.marlin.settings import GantryLimits, MarlinTimeouts
+from devices.regulator.driver import PneumaticRegulator, PressureLimits, Pressures
+from devices.regulator.protocol import JAWS, Action, Port
 from devices.rig import DEFAULT_WORKSPACE, Command, Observation, RigDescription, RigKind, Workspace
 
 Vec3 = tuple[float, float, float]

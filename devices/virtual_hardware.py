@@ -21,8 +21,9 @@ from dataclasses import dataclass
 from types import TracebackType
 
 from devices.errors import ConfigurationError, DeviceError
-from devices.virtual_marlin import VirtualMarlin, VirtualMarlinSettings
-from devices.virtual_regulator import VirtualRegulator, VirtualRegulatorSettings, port_of
+from devices.marlin.virtual import VirtualMarlin, VirtualMarlinSettings
+from devices.regulator.protocol import port_of
+from devices.regulator.virtual import VirtualRegulator, VirtualRegulatorSettings
 from devices.world import EmptyWorld, VirtualWorld
 
 FAULTS = {

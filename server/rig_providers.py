@@ -18,9 +18,9 @@ import logging
 from typing import Protocol
 
 from devices.hardware_rig import HardwareRig, HardwareRigSettings
+from devices.marlin.virtual import VirtualMarlinSettings
 from devices.rig import Rig, RigDescription
 from devices.virtual_hardware import VirtualHardware
-from devices.virtual_marlin import VirtualMarlinSettings
 from server.settings import ServerSettings
 from sim.rig import SimRig
 from sim.task import TaskSpec

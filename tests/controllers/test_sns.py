@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 from controllers.errors import ParameterError
 from controllers.sns import SNSNetwork
+from controllers.sns_torch import SNSLayer
 
 
 def random_network(seed: int, dt: float, n: int = 6) -> tuple[SNSNetwork, np.ndarray]:
@@ -84,7 +85,7 @@ def test_torch_module_matches_numpy_batched() -> None:
     rng = np.random.default_rng(9)
     currents = current + rng.normal(0, 0.3, (40, 3, net.n))
     u_np = net.simulate(currents)
-    module = net.to_torch()
+    module = SNSLayer.from_network(net)
     with torch.no_grad():
         u_t = module(torch.as_tensor(currents.transpose(1, 0, 2))).numpy().transpose(1, 0, 2)
     np.testing.assert_allclose(u_t, u_np, atol=1e-12)

@@ -10,12 +10,12 @@ from collections.abc import AsyncIterator, Iterator
 
 import pytest
 
-from devices.marlin import MarlinGantry
-from devices.marlin_settings import MarlinTimeouts
-from devices.regulator import PneumaticRegulator
+from devices.marlin.driver import MarlinGantry
+from devices.marlin.settings import MarlinTimeouts
+from devices.marlin.virtual import VirtualMarlinSettings
+from devices.regulator.driver import PneumaticRegulator
+from devices.regulator.virtual import VirtualRegulatorSettings
 from devices.virtual_hardware import VirtualHardware
-from devices.virtual_marlin import VirtualMarlinSettings
-from devices.virtual_regulator import VirtualRegulatorSettings
 
 FAST_MARLIN = VirtualMarlinSettings(
     boot_s=0.02, latency_s=0.003, busy_interval_s=0.15, stall_s=1.0, temperature_report_s=0.1

@@ -15,8 +15,8 @@ import pytest
 from controllers import GrasperController
 from devices.frame import GantryFrame
 from devices.hardware_rig import HardwareRig, HardwareRigSettings
+from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
-from devices.virtual_marlin import VirtualMarlinSettings
 from server.pacing import DeadlinePacer
 from sim.episode import EpisodeResult, run_episode
 from sim.rig import SimRig

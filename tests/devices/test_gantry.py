@@ -15,9 +15,9 @@ import threading
 import pytest
 
 from devices.errors import BoardReset, DeviceHalted, NotConnected, SafetyLimitExceeded
-from devices.marlin import MarlinGantry
+from devices.marlin.driver import MarlinGantry
+from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
-from devices.virtual_marlin import VirtualMarlinSettings
 from tests.devices.conftest import FAST_MARLIN, FAST_TIMEOUTS, executed
 
 

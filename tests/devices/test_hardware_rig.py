@@ -15,7 +15,7 @@ from devices.errors import (
     SafetyLimitExceeded,
 )
 from devices.hardware_rig import HardwareRig, HardwareRigSettings
-from devices.regulator_protocol import JAWS, Action, Port
+from devices.regulator.protocol import JAWS, Action, Port
 from devices.rig import Command, Rig
 from devices.virtual_hardware import VirtualHardware
 from devices.world import EmptyWorld

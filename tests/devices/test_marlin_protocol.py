@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from devices.errors import BoardReset, DeviceHalted, DeviceTimeout, ProtocolError
-from devices.marlin_host import MarlinHost
-from devices.marlin_lines import (
+from devices.marlin.host import MarlinHost
+from devices.marlin.lines import (
     Busy,
     Chatter,
     Data,

@@ -8,8 +8,8 @@ import math
 import pytest
 
 from devices.errors import NotConnected, PneumaticFault, PreparationFailed, SafetyLimitExceeded
-from devices.regulator import PneumaticRegulator
-from devices.regulator_protocol import JAWS, Action, Port, encode_command, make_command
+from devices.regulator.driver import PneumaticRegulator
+from devices.regulator.protocol import JAWS, Action, Port, encode_command, make_command
 from devices.virtual_hardware import VirtualHardware
 
 

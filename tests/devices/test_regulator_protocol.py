@@ -7,7 +7,7 @@ import struct
 import pytest
 
 from devices.errors import SafetyLimitExceeded
-from devices.regulator_protocol import (
+from devices.regulator.protocol import (
     Action,
     CommandDecoder,
     Port,

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from devices.errors import ConfigurationError
-from devices.marlin import MarlinGantry
+from devices.marlin.driver import MarlinGantry
+from devices.marlin.planner import Planner, limited_speed
+from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
-from devices.virtual_marlin import VirtualMarlinSettings
-from devices.virtual_planner import Planner, limited_speed
 from tests.devices.conftest import FAST_TIMEOUTS
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.server.harness import ServerProcess
+from harness.server_process import ServerProcess
 
 pytestmark = pytest.mark.slow
 CHROMIUM = Path("/usr/bin/chromium")

@@ -6,7 +6,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.server.harness import ServerProcess
+from harness.server_process import ServerProcess
 
 
 @pytest.fixture(scope="module")

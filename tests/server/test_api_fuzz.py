@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis.errors import Unsatisfiable
 from schemathesis.checks import not_a_server_error
 
-from tests.server.harness import ServerProcess
+from harness.server_process import ServerProcess
 
 pytestmark = pytest.mark.slow
 EXAMPLES_PER_OPERATION = 40

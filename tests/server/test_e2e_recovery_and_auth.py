@@ -10,7 +10,7 @@ import pytest
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
-from tests.server.harness import ServerProcess, follow
+from harness.server_process import ServerProcess, follow
 
 pytestmark = pytest.mark.slow
 TOKEN = "lab-token-1234"

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from tests.server.harness import ServerProcess, check_csv_matches_json, follow, wait_status
+from harness.server_process import ServerProcess, check_csv_matches_json, follow, wait_status
 
 pytestmark = pytest.mark.slow
 

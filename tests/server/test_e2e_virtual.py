@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.server.harness import ServerProcess, check_csv_matches_json, follow
+from harness.server_process import ServerProcess, check_csv_matches_json, follow
 
 pytestmark = pytest.mark.slow
 

@@ -9,7 +9,7 @@ enforced before anything is sent:
   the feedrate to the fastest one that keeps every axis under its limit.
 * Every operation returns what was actually sent.
 
-Limits, deadlines and result types live in ``devices.marlin_settings``.
+Limits, deadlines and result types live in ``devices.marlin.settings``.
 
 After ``start`` mid-session the next operation raises ``BoardReset`` (the trial is aborted)
 and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``); the board then
@@ -33,10 +33,10 @@ from devices.errors import (
     ProtocolError,
     SafetyLimitExceeded,
 )
-from devices.marlin_host import MarlinHost, Outcome, Reply
-from devices.marlin_lines import LineDecoder, parse_capabilities, parse_position
-from devices.marlin_settings import Capabilities, GantryLimits, MarlinTimeouts, SentMove
-from devices.serial_stream import SerialStream, shut_down
+from devices.marlin.host import MarlinHost, Outcome, Reply
+from devices.marlin.lines import LineDecoder, parse_capabilities, parse_position
+from devices.marlin.settings import Capabilities, GantryLimits, MarlinTimeouts, SentMove
+from devices.serial.stream import SerialStream, shut_down
 
 Vec3 = tuple[float, float, float]
 LONG_COMMANDS = ("G28", "G29", "M400", "M109", "M190")

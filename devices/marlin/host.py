@@ -26,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from devices.errors import BoardReset, DeviceError, DeviceHalted, DeviceTimeout, ProtocolError
-from devices.marlin_lines import (
+from devices.marlin.lines import (
     BoardStarted,
     Busy,
     Chatter,

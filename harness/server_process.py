@@ -18,7 +18,7 @@ from typing import Any
 import httpx
 from websockets.sync.client import connect
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import typer; from cli.serve import serve; typer.run(serve)"
 
 

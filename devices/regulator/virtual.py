@@ -22,7 +22,7 @@ import random
 from dataclasses import dataclass, field, replace
 
 from devices.calibration import ForceProxy
-from devices.regulator_protocol import (
+from devices.regulator.protocol import (
     JAWS,
     Action,
     CommandDecoder,
@@ -30,8 +30,9 @@ from devices.regulator_protocol import (
     RegulatorCommand,
     encode_pressures,
     encode_text,
+    port_of,
 )
-from devices.virtual_pty import FaultSwitches, PtyEndpoint
+from devices.serial.pty import FaultSwitches, PtyEndpoint
 from devices.world import VirtualWorld
 
 
@@ -62,16 +63,6 @@ class _PortState:
     pressure: float = 0.0
     action: Action = Action.HOLD
     setpoint: float = 0.0
-
-
-def port_of(value: object) -> Port:
-    """A port from its number or name (``muscle``, ``jaw1`` .. ``jaw3``)."""
-    if isinstance(value, Port):
-        return value
-    text = str(value).strip().upper()
-    if text.isdigit():
-        return Port(int(text))
-    return Port[text]
 
 
 class VirtualRegulator:

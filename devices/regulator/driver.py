@@ -32,7 +32,7 @@ from devices.errors import (
     PreparationFailed,
     SafetyLimitExceeded,
 )
-from devices.regulator_protocol import (
+from devices.regulator.protocol import (
     JAWS,
     Action,
     Port,
@@ -43,7 +43,7 @@ from devices.regulator_protocol import (
     encode_command,
     make_command,
 )
-from devices.serial_stream import SerialStream, shut_down
+from devices.serial.stream import SerialStream, shut_down
 
 
 @dataclass(frozen=True, slots=True)

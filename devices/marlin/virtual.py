@@ -24,10 +24,10 @@ import re
 from collections import deque
 from dataclasses import dataclass, field
 
-from devices.marlin_lines import checksum, format_position
-from devices.virtual_marlin_settings import VirtualMarlinSettings, banner_lines, capability_lines
-from devices.virtual_planner import Planner
-from devices.virtual_pty import FaultSwitches, PtyEndpoint
+from devices.marlin.lines import checksum, format_position
+from devices.marlin.planner import Planner
+from devices.marlin.virtual_settings import VirtualMarlinSettings, banner_lines, capability_lines
+from devices.serial.pty import FaultSwitches, PtyEndpoint
 from devices.world import VirtualWorld
 
 Vec3 = tuple[float, float, float]

@@ -35,6 +35,16 @@ class Port(IntEnum):
 JAWS = (Port.JAW1, Port.JAW2, Port.JAW3)
 
 
+def port_of(value: object) -> Port:
+    """A port from its number or name (``muscle``, ``jaw1`` .. ``jaw3``)."""
+    if isinstance(value, Port):
+        return value
+    text = str(value).strip().upper()
+    if text.isdigit():
+        return Port(int(text))
+    return Port[text]
+
+
 class Action(IntEnum):
     HOLD = 0
     INFLATE = 1
