@@ -25,7 +25,10 @@ def _print_summary(summary: dict[str, Any]) -> None:
     outcome = "SUCCESS" if summary["success"] else f"FAILED: {summary['reason']}"
     typer.echo(f"{outcome}  sim {summary['sim_time_s']:.1f} s, wall {summary['wall_time_s']:.2f} s")
     for p in summary["phases"]:
-        typer.echo(f"  {p['phase']:>4}  {p['name']:<16} {p['start_s']:7.1f} -> {p['end_s']:7.1f} s")
+        typer.echo(
+            f"  {p['phase']} {p['roman']:>4}  {p['name']:<16}"
+            f" {p['start_s']:7.1f} -> {p['end_s']:7.1f} s"
+        )
     final = summary["final_object_position"]
     if final is not None:
         typer.echo(f"  object at ({final[0]:.4f}, {final[1]:.4f}, {final[2]:.4f}) m")
@@ -65,6 +68,13 @@ def sim(
     target_pos: Annotated[
         Triple | None, typer.Option("--target-pos", help="target centre X Y Z, metres")
     ] = None,
+    start_pos: Annotated[
+        Triple | None,
+        typer.Option(
+            "--start-pos",
+            help="grasper start X Y Z, metres [default: 3 cm above, 10 cm beside the object]",
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option("--seed", help="placement jitter and sensor noise")] = 0,
     no_pneumatics: Annotated[
         bool, typer.Option("--no-pneumatics", help="the paper's instantaneous muscle")
@@ -99,6 +109,7 @@ def sim(
             friction=friction,
             object_position=object_pos or PAPER_OBJECT_POSITION,
             target_position=target_pos or PAPER_TARGET_POSITION,
+            start_position=start_pos,
             seed=seed,
             pneumatics=not no_pneumatics,
         )
@@ -120,9 +131,9 @@ def sim(
 
         write_csv(result.steps, log)
     if plot is not None:
-        from sim.plot import plot_episode
+        from sim.plot import figure_title, plot_episode
 
-        plot_episode(result, plot)
+        plot_episode(result, plot, title=figure_title(object, task, result))
     if as_json:
         typer.echo(json.dumps(summary))
     else:

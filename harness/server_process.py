@@ -18,6 +18,8 @@ from typing import Any
 import httpx
 from websockets.sync.client import connect
 
+from server.steps import LOG_COLUMN
+
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import typer; from cli.serve import serve; typer.run(serve)"
 
@@ -150,11 +152,13 @@ def check_csv_matches_json(
     for row, step in zip(rows, json_steps, strict=True):
         for key, value in step.items():
             if key == "activities":
-                assert [float(row[f"a_{n}"]) for n in names] == value
-            elif key == "overrun":
-                assert row[key] == str(int(value))
+                assert [float(row[f"a.{n}"]) for n in names] == value
+                continue
+            column = LOG_COLUMN[key]
+            if key == "overrun":
+                assert row[column] == str(int(value))
             elif value is None:
-                assert row[key] == ""
+                assert row[column] == ""
             else:
-                assert float(row[key]) == value, key
+                assert float(row[column]) == value, key
     return json_steps

@@ -1,8 +1,9 @@
 """The layout of one logged control step, shared by the database, the CSV export and the stream.
 
 A step is a flat tuple in ``STEP_COLUMNS`` order; ``activities`` is the list of every
-neuron's activity in the order of the trial's ``neuron_names``. The CSV export expands it
-into one ``a_<neuron>`` column per neuron.
+neuron's activity in the order of the trial's ``neuron_names``. The CSV export writes the
+layout of ``sim.episode_log`` (the same as ``grasper sim --log``): ``LOG_COLUMN`` names
+each stored column there, and the activities become one ``a.<neuron>`` column each.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from typing import Any
+
+from sim import episode_log as log
 
 INPUT_COLUMNS = ("x_g", "y_g", "z_g", "x_o", "y_o", "z_o", "x_t", "y_t", "z_t", "f1", "f2", "f3")
 """The controller's 12 sensory inputs, in the controller's order (forces are the jaw forces)."""
@@ -36,6 +39,21 @@ STEP_COLUMNS: tuple[str, ...] = (
     "overrun",
 )
 ACTIVITIES_INDEX = STEP_COLUMNS.index("activities")
+LOG_COLUMN: dict[str, str] = {
+    "seq": "step",
+    "t": "t_s",
+    "phase": "phase",
+    **dict(zip(INPUT_COLUMNS, log.INPUT_COLUMNS, strict=True)),
+    **dict(zip(MOTOR_COLUMNS, log.MOTOR_COLUMNS, strict=True)),
+    **dict(zip(SENT_COLUMNS, log.SENT_COLUMNS, strict=True)),
+    "p_muscle": "p_muscle_psig",
+    **dict(zip(PRESSURE_COLUMNS[1:], log.JAW_PRESSURE_COLUMNS, strict=True)),
+    "contraction_mm": "contraction_mm",
+    **dict(zip(OBJECT_COLUMNS, log.OBJECT_COLUMNS, strict=True)),
+    "wall_time": "wall_s",
+    "overrun": "overrun",
+}
+"""Stored column -> its name in the CSV log, e.g. ``f1`` -> ``f1_n``, ``seq`` -> ``step``."""
 SEQ_INDEX = STEP_COLUMNS.index("seq")
 
 StepRow = tuple[Any, ...]
@@ -63,13 +81,11 @@ def to_message(row: StepRow) -> dict[str, Any]:
 
 
 def csv_header(neuron_names: Sequence[str]) -> list[str]:
-    head = list(STEP_COLUMNS[:ACTIVITIES_INDEX])
-    tail = list(STEP_COLUMNS[ACTIVITIES_INDEX + 1 :])
-    return head + [f"a_{name}" for name in neuron_names] + tail
+    return log.header(neuron_names)
 
 
 def csv_fields(values: Sequence[Any]) -> list[Any]:
-    """A database row as CSV fields: activities spread out, nulls empty, booleans 0/1."""
-    activities = json.loads(values[ACTIVITIES_INDEX])
-    fields = [*values[:ACTIVITIES_INDEX], *activities, *values[ACTIVITIES_INDEX + 1 :]]
-    return ["" if v is None else repr(v) if isinstance(v, float) else v for v in fields]
+    """A database row (``STEP_COLUMNS`` order) as the CSV log's fields."""
+    stored = dict(zip(STEP_COLUMNS, values, strict=True))
+    activities = json.loads(stored.pop("activities"))
+    return log.format_row({LOG_COLUMN[k]: v for k, v in stored.items()}, activities)

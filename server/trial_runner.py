@@ -8,9 +8,8 @@ acquires the rig, records the full configuration, and drives ``sim.episode.run_e
 the batched writer), broadcasts and updates the 3D view; ``pace`` is a ``DeadlinePacer``
 for real-time runs; ``stop`` is the abort event.
 
-When the user gives no start position (sim), the grasper starts 3 cm above and 10 cm
-beside the object in x and y (the paper's start relative to its cube), mirrored where that
-would leave the bed.
+When the user gives no start position (sim), the grasper starts at
+``sim.task.default_start``, as in ``grasper sim``.
 """
 
 from __future__ import annotations
@@ -38,14 +37,12 @@ from server.trial_store import TrialStore
 from server.viewer import GantryViewer
 from sim.episode import EpisodeController, EpisodeResult, StepRecord, run_episode
 from sim.errors import InvalidPosition, TaskError
-from sim.geometry import HOVER_HEIGHT_M
 from sim.objects import PRESETS, ObjectSpec, preset
 from sim.rig import SimRig
-from sim.task import TaskSpec
+from sim.task import TaskSpec, default_start
 
 log = logging.getLogger(__name__)
 
-START_OFFSET_M = 0.10
 POSITION_FIELDS = ("object_position", "target_position", "start_position")
 
 
@@ -60,15 +57,6 @@ class TrialServices:
     feeds: Feeds
     viewer: GantryViewer | None
     software_version: str
-
-
-def default_start(
-    object_position: tuple[float, float, float], ws: Workspace
-) -> tuple[float, float, float]:
-    x, y, z = object_position
-    sx = x - START_OFFSET_M if x - START_OFFSET_M >= ws.lower[0] else x + START_OFFSET_M
-    sy = y - START_OFFSET_M if y - START_OFFSET_M >= ws.lower[1] else y + START_OFFSET_M
-    return (sx, sy, min(z + HOVER_HEIGHT_M, ws.upper[2]))
 
 
 def _field_of(exc: TaskError) -> str:

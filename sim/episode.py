@@ -15,6 +15,10 @@ The runner connects the rig if it is not connected; it never closes it (the call
 the rig). It calls ``rig.stop()`` whenever the episode ends without reaching phase IX
 (timeout, abort, rig error), so the grasper is left safe.
 
+A timeout's reason says what the phase still lacked (``sim.shortfall``), e.g. ``timeout
+in phase III (close_grasper) after 120.0 s: jaw 3 at 6.1 N of the 15 N grip threshold
+(jaws 1, 2 at 16.2, 15.9 N)``.
+
 Success: when the rig knows the object position (simulation), the controller must reach
 phase IX (done) with the object released within ``SUCCESS_RADIUS_M`` of the target in x-y
 and resting on the platform (centre within ``REST_TOLERANCE_M`` of the target height,
@@ -35,12 +39,12 @@ from typing import Any, Protocol
 
 from devices.errors import DeviceError
 from devices.rig import Command, Observation, Rig
+from sim.phases import DONE_PHASE, roman
+from sim.shortfall import controller_thresholds, shortfall
 
 Vec3 = tuple[float, float, float]
 SUCCESS_RADIUS_M = 0.01
 REST_TOLERANCE_M = 0.003
-ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX")
-DONE_PHASE = 9
 
 
 class MotorOutput(Protocol):
@@ -119,7 +123,17 @@ class PhaseSpan:
 
     @property
     def roman(self) -> str:
-        return ROMAN[self.phase - 1]
+        return roman(self.phase)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"phase": 3, "roman": "III", "name": "close_grasper", "start_s", "end_s"}``."""
+        return {
+            "phase": self.phase,
+            "roman": self.roman,
+            "name": self.name,
+            "start_s": round(self.start_s, 4),
+            "end_s": round(self.end_s, 4),
+        }
 
 
 @dataclass(slots=True)
@@ -142,15 +156,7 @@ class EpisodeResult:
             "reason": self.reason,
             "sim_time_s": round(self.sim_time_s, 4),
             "wall_time_s": round(self.wall_time_s, 4),
-            "phases": [
-                {
-                    "phase": p.roman,
-                    "name": p.name,
-                    "start_s": round(p.start_s, 4),
-                    "end_s": round(p.end_s, 4),
-                }
-                for p in self.phases
-            ],
+            "phases": [p.to_dict() for p in self.phases],
             "final_object_position": (
                 None
                 if self.final_object_position is None
@@ -203,6 +209,7 @@ async def run_episode(
     if not rig.connected:
         await rig.connect()
     controller.reset()
+    thresholds = controller_thresholds(controller)
     steps: list[StepRecord] = []
     spans: list[PhaseSpan] = []
     phase_start, phase, name = 0.0, 0, ""
@@ -216,7 +223,8 @@ async def run_episode(
     try:
         while True:
             if stop is not None and stop.is_set():
-                reason = f"aborted in phase {ROMAN[phase - 1] if phase else 'I'}"
+                where = f"in phase {roman(phase)} ({name})" if phase else "before the first step"
+                reason = f"aborted {where}"
                 break
             c0 = clock()
             obs = await rig.read()
@@ -238,7 +246,8 @@ async def run_episode(
                 timing["controller"] += c2 - c1
                 break
             if t >= max_time_s:
-                reason = f"timeout in phase {ROMAN[phase - 1]} ({name}) after {t:.1f} s"
+                missing = shortfall(phase, obs.grasper, forces, obj, tar, thresholds)
+                reason = f"timeout in phase {roman(phase)} ({name}) after {t:.1f} s: {missing}"
                 break
             c3 = clock()
             sent = await rig.send(Command(motor.x_c, motor.y_c, motor.z_c, motor.jaw_c))

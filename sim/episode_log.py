@@ -1,43 +1,84 @@
-"""The per-step episode log as CSV: one row per control step, every signal by name.
+"""The per-step log layout, one for ``grasper sim --log`` and the server's ``steps.csv``.
 
-Columns: ``t, phase, phase_name``, the 12 controller inputs (``x_g .. z_t, F1, F2, F3``),
-the motor outputs (``x_c, y_c, z_c, jaw_c``), the command actually sent (``sent_x ..
-sent_jaw_mm``), jaw pressures ``P1 .. P3`` and ``P_muscle`` (psig),
-``contraction_mm``, the object position ``obj_x .. obj_z`` (empty when unknown), then
-every neuron's activity as ``neuron.<name>``. Floats are written with ``repr`` so equal
-episodes give byte-identical files.
+One row per control step; every column name carries its unit (``_m`` metres, ``_n``
+newtons, ``_psig`` gauge psi, ``_mm`` millimetres, ``_s`` seconds):
+
+- ``step`` (0, 1, ...), ``t_s``, ``phase`` (1..9), ``phase_roman`` (I..IX), ``phase_name``;
+- the 12 controller inputs ``x_g_m .. z_g_m`` (grasper), ``x_o_m .. z_o_m`` (object),
+  ``x_t_m .. z_t_m`` (target), ``f1_n, f2_n, f3_n`` (jaw forces);
+- the motor outputs ``x_c_m, y_c_m, z_c_m, jaw_c_mm`` and the command actually sent
+  after the rig's clipping ``sent_x_m .. sent_jaw_mm``;
+- ``p_jaw1_psig .. p_jaw3_psig, p_muscle_psig``, ``contraction_mm`` (measured radial
+  contraction), ``obj_x_m .. obj_z_m`` (true object centre; empty when the rig does not
+  know it);
+- ``wall_s`` (wall-clock seconds since the trial started) and ``overrun`` (1 when a paced
+  step started late): the server records them; ``grasper sim --log`` leaves them empty so
+  that the same task and seed give a byte-identical file;
+- ``a.<neuron>``: every neuron's activity, in the controller's order.
+
+Floats are written with ``repr`` (exact round trip).
 """
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from sim.episode import StepRecord
+from sim.phases import phase_name, roman
 
-INPUT_COLUMNS = ("x_g", "y_g", "z_g", "x_o", "y_o", "z_o", "x_t", "y_t", "z_t", "F1", "F2", "F3")
-FIXED_COLUMNS = (
-    "t", "phase", "phase_name", *INPUT_COLUMNS,
-    "x_c", "y_c", "z_c", "jaw_c", "sent_x", "sent_y", "sent_z", "sent_jaw_mm",
-    "P1", "P2", "P3", "P_muscle", "contraction_mm", "obj_x", "obj_y", "obj_z",
+INPUT_COLUMNS = (
+    "x_g_m", "y_g_m", "z_g_m", "x_o_m", "y_o_m", "z_o_m", "x_t_m", "y_t_m", "z_t_m",
+    "f1_n", "f2_n", "f3_n",
 )  # fmt: skip
+MOTOR_COLUMNS = ("x_c_m", "y_c_m", "z_c_m", "jaw_c_mm")
+SENT_COLUMNS = ("sent_x_m", "sent_y_m", "sent_z_m", "sent_jaw_mm")
+JAW_PRESSURE_COLUMNS = ("p_jaw1_psig", "p_jaw2_psig", "p_jaw3_psig")
+OBJECT_COLUMNS = ("obj_x_m", "obj_y_m", "obj_z_m")
+FIXED_COLUMNS: tuple[str, ...] = (
+    "step", "t_s", "phase", "phase_roman", "phase_name", *INPUT_COLUMNS, *MOTOR_COLUMNS,
+    *SENT_COLUMNS, *JAW_PRESSURE_COLUMNS, "p_muscle_psig", "contraction_mm",
+    *OBJECT_COLUMNS, "wall_s", "overrun",
+)  # fmt: skip
+DERIVED_COLUMNS = ("phase_roman", "phase_name")
+"""Columns computed from ``phase``: not part of a row's values."""
+VALUE_COLUMNS = tuple(c for c in FIXED_COLUMNS if c not in DERIVED_COLUMNS)
+ACTIVITY_PREFIX = "a."
 
 
 def header(neurons: Sequence[str]) -> list[str]:
-    return [*FIXED_COLUMNS, *(f"neuron.{n}" for n in neurons)]
+    return [*FIXED_COLUMNS, *(f"{ACTIVITY_PREFIX}{n}" for n in neurons)]
 
 
-def row(step: StepRecord, neurons: Sequence[str]) -> list[object]:
+def _text(value: object) -> object:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return int(value)
+    return repr(value) if isinstance(value, float) else value
+
+
+def format_row(values: Mapping[str, object], activities: Sequence[float]) -> list[object]:
+    """One CSV row from ``values`` keyed by ``VALUE_COLUMNS`` (None for an empty field)."""
+    phase = values["phase"]
+    if not isinstance(phase, int):
+        raise TypeError(f"phase must be an int, got {phase!r}")
+    derived = {"phase_roman": roman(phase), "phase_name": phase_name(phase)}
+    fixed = [derived[c] if c in derived else _text(values[c]) for c in FIXED_COLUMNS]
+    return [*fixed, *(repr(float(a)) for a in activities)]
+
+
+def record_values(index: int, step: StepRecord) -> dict[str, object]:
+    """A ``StepRecord`` keyed by ``VALUE_COLUMNS`` (no wall time or overrun: unpaced)."""
     s = step.sent
-    obj: Sequence[object] = step.object_position or ("", "", "")
-    return [
-        repr(step.t), step.phase, step.phase_name, *map(repr, step.inputs),
-        *map(repr, step.motor), repr(s.x), repr(s.y), repr(s.z), repr(s.radial_contraction_mm),
-        *map(repr, step.jaw_pressures), repr(step.muscle_pressure),
-        repr(step.radial_contraction_mm), *(repr(v) if v != "" else "" for v in obj),
-        *(repr(step.activities[n]) for n in neurons),
+    obj = step.object_position or (None, None, None)
+    values: list[object] = [
+        index, step.t, step.phase, *step.inputs, *step.motor,
+        s.x, s.y, s.z, s.radial_contraction_mm, *step.jaw_pressures, step.muscle_pressure,
+        step.radial_contraction_mm, *obj, None, None,
     ]  # fmt: skip
+    return dict(zip(VALUE_COLUMNS, values, strict=True))
 
 
 def write_csv(steps: Iterable[StepRecord], path: str | Path) -> int:
@@ -47,6 +88,7 @@ def write_csv(steps: Iterable[StepRecord], path: str | Path) -> int:
     with open(path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(header(neurons))
-        for step in steps:
-            writer.writerow(row(step, neurons))
+        for i, step in enumerate(steps):
+            activities = [step.activities[n] for n in neurons]
+            writer.writerow(format_row(record_values(i, step), activities))
     return len(steps)

@@ -1,75 +1,99 @@
 """The Fig. 7 / Fig. 9 style figure of one episode (matplotlib, Agg backend).
 
-Four panels on one time axis, with the SNS phases I-IX shaded and labelled on top:
-command-neuron activity (one line per phase neuron, as Fig. 7), gantry x/y/z (Fig. 9A),
-radial command with the actual contraction and the muscle pressure (Fig. 9B), and the
-three jaw forces with the 15 N grip threshold (Fig. 9C).
+Seven panels on one labelled time axis, the SNS phases I-IX shaded and numbered on top:
+command-neuron activity (one line per phase neuron, as Fig. 7); gantry x, y and z, each on
+its own axis scaled to its own travel, measured solid and commanded dashed (Fig. 9A); the
+radial command and the measured contraction; the muscle pressure (Fig. 9B); the three jaw
+forces with the grip threshold (Fig. 9C). Every legend sits right of its panel, outside
+the curves; the title names the object, its mass, the seed and the outcome.
 """
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sim.episode import EpisodeResult
+from sim.geometry import GRIP_FORCE_N
+from sim.task import TaskSpec
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 COMMAND_NEURONS = (
     "move_to_object", "reach_object", "close_grasper", "lift_object",
     "move_to_target", "reach_target", "release_object", "retract_grasper",
 )  # fmt: skip
-GRIP_FORCE_N = 15.0
+JAW_COLORS = ("tab:blue", "tab:orange", "tab:green")
+TITLE_WIDTH = 100
 
 
-def plot_episode(result: EpisodeResult, path: str | Path, title: str = "") -> Path:
-    """Draw the figure for ``result`` (which must keep its steps) into ``path`` (PNG, SVG...)."""
-    import matplotlib
+def figure_title(object_name: str, task: TaskSpec, result: EpisodeResult) -> str:
+    """E.g. ``cylinder (250 g), seed 4: failed, timeout in phase III ...`` (wrapped)."""
+    outcome = "succeeded" if result.success else f"failed, {result.reason}"
+    text = (
+        f"{object_name} ({task.object.shape}, {1000 * task.object.mass_kg:g} g), seed"
+        f" {task.seed}: {outcome} ({result.sim_time_s:.1f} s of sim time)"
+    )
+    return "\n".join(textwrap.wrap(text, TITLE_WIDTH))
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def _legend(ax: Axes) -> None:
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
+
+
+def episode_figure(result: EpisodeResult, title: str) -> Figure:
+    """The figure of ``result`` (which must keep its steps); the caller closes it."""
+    from matplotlib.figure import Figure
 
     steps = result.steps
     if not steps:
         raise ValueError("the episode has no recorded steps to plot")
     t = [s.t for s in steps]
-    fig, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
-    ax_cmd, ax_pos, ax_jaw, ax_force = axes
+    fig = Figure(figsize=(11, 15), layout="constrained")
+    axes = fig.subplots(7, 1, sharex=True, height_ratios=(1.4, 1, 1, 1, 1, 1, 1.2))
+    ax_cmd, ax_x, ax_y, ax_z, ax_jaw, ax_p, ax_force = axes
     for k, span in enumerate(result.phases):
-        for ax in axes:
-            if k % 2 == 0:
-                ax.axvspan(span.start_s, max(span.end_s, span.start_s + 0.05), color="0.92")
-        middle = (span.start_s + span.end_s) / 2
+        if k % 2 == 0:
+            for ax in axes:
+                ax.axvspan(span.start_s, max(span.end_s, span.start_s + 0.05), color="0.93")
         ax_cmd.annotate(
-            span.roman, xy=(middle, 1.0), xycoords=("data", "axes fraction"), xytext=(0, 3),
-            textcoords="offset points", ha="center", va="bottom", fontsize=9,
+            span.roman, xy=((span.start_s + span.end_s) / 2, 1.0),
+            xycoords=("data", "axes fraction"), xytext=(0, 3), textcoords="offset points",
+            ha="center", va="bottom", fontsize=9,
         )  # fmt: skip
-    names = [n for n in COMMAND_NEURONS if n in steps[0].activities]
-    for name in names:
+    for name in (n for n in COMMAND_NEURONS if n in steps[0].activities):
         ax_cmd.plot(t, [s.activities[name] for s in steps], label=name, lw=1.4)
     ax_cmd.set_ylabel("command neuron\nactivity")
     ax_cmd.set_ylim(-0.05, 1.1)
-    ax_cmd.legend(ncol=4, fontsize=7, loc="center right")
-    for i, label in enumerate(("x", "y", "z")):
-        line = ax_pos.plot(t, [s.inputs[i] for s in steps], label=f"{label} grasper")[0]
-        ax_pos.plot(t, [s.sent.position[i] for s in steps], ls="--", lw=0.8,
-                    color=line.get_color(), label=f"{label} command")  # fmt: skip
-    ax_pos.set_ylabel("gantry position (m)")
-    ax_pos.legend(ncol=3, fontsize=7)
-    ax_jaw.plot(t, [s.sent.radial_contraction_mm for s in steps], label="radial command Jaw_c")
-    ax_jaw.plot(t, [s.radial_contraction_mm for s in steps], label="radial contraction")
+    for i, (ax, axis) in enumerate(((ax_x, "x"), (ax_y, "y"), (ax_z, "z"))):
+        ax.plot(t, [s.inputs[i] for s in steps], color="tab:blue", label=f"{axis} grasper")
+        ax.plot(t, [s.sent.position[i] for s in steps], color="tab:red", ls="--", lw=1.0,
+                label=f"{axis} command")  # fmt: skip
+        ax.set_ylabel(f"gantry {axis} (m)")
+    ax_jaw.plot(t, [s.radial_contraction_mm for s in steps], color="tab:blue",
+                label="radial contraction")  # fmt: skip
+    ax_jaw.plot(t, [s.sent.radial_contraction_mm for s in steps], color="tab:red", ls="--",
+                lw=1.0, label="radial command Jaw_c")  # fmt: skip
     ax_jaw.set_ylabel("radial (mm)")
-    ax_p = ax_jaw.twinx()
-    ax_p.plot(t, [s.muscle_pressure for s in steps], color="tab:red", lw=1, label="muscle pressure")
-    ax_p.set_ylabel("muscle pressure (psig)", color="tab:red")
-    lines = ax_jaw.get_lines() + ax_p.get_lines()
-    ax_jaw.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="upper right")
-    for i in range(3):
-        ax_force.plot(t, [s.jaw_forces[i] for s in steps], label=f"F{i + 1}")
-    ax_force.axhline(GRIP_FORCE_N, color="0.4", ls=":", lw=1, label="grip threshold")
+    ax_p.plot(t, [s.muscle_pressure for s in steps], color="tab:purple", label="muscle")
+    ax_p.set_ylabel("muscle pressure\n(psig)")
+    for i, color in enumerate(JAW_COLORS):
+        ax_force.plot(t, [s.jaw_forces[i] for s in steps], color=color, label=f"jaw {i + 1}")
+    ax_force.axhline(GRIP_FORCE_N, color="0.3", ls=":", lw=1.2,
+                     label=f"grip threshold {GRIP_FORCE_N:g} N")  # fmt: skip
     ax_force.set_ylabel("jaw force (N)")
-    ax_force.set_xlabel("time (s)")
-    ax_force.legend(fontsize=7)
-    outcome = "success" if result.success else f"failed: {result.reason}"
-    fig.suptitle(title or f"Pick and place, {result.sim_time_s:.1f} s of sim time ({outcome})")
+    ax_force.set_xlabel("time t (s, since the episode started)")
+    for ax in axes:
+        _legend(ax)
+    fig.suptitle(title)
+    return fig
+
+
+def plot_episode(result: EpisodeResult, path: str | Path, title: str) -> Path:
+    """Draw the figure for ``result`` into ``path`` (PNG, SVG...: by its suffix)."""
     out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    episode_figure(result, title).savefig(out, dpi=100)
     return out

@@ -5,7 +5,8 @@ z = 0, z negative below; positions are object CENTRES):
 
 - ``object``: an ``ObjectSpec`` (``sim.objects``);
 - ``object_position``, ``target_position``: ``(x, y, z)``;
-- ``start_position``: the grasper reference point at t = 0;
+- ``start_position``: the grasper reference point at t = 0 (``default_start`` when the
+  user gives none: the CLI and the server share it);
 - ``seed``: drives the small placement jitter and the pressure-sensor noise;
 - ``pneumatics``: ``True`` for the pneumatic lag model, ``False`` for the paper's
   instantaneous muscle.
@@ -30,12 +31,28 @@ from sim.objects import PRESETS, ObjectSpec, Vec3, preset
 
 PAPER_OBJECT_POSITION: Vec3 = (0.0, 0.0, -0.315)
 PAPER_TARGET_POSITION: Vec3 = (0.15, 0.15, -0.335)
-DEFAULT_START_POSITION: Vec3 = (-0.10, -0.10, -0.285)
-"""3 cm above the cube's centre and more than 8 cm from it, so phase I happens."""
+START_OFFSET_M = 0.10
+"""The default start lies this far from the object in x and in y (beyond th1 = 8 cm)."""
 PEDESTAL_TOLERANCE_M = 1e-4
 """An object less than this above the platform simply rests on it."""
 
 
+def default_start(object_position: Vec3, workspace: Workspace = DEFAULT_WORKSPACE) -> Vec3:
+    """The grasper's start when none is given: hovering 10 cm beside the object in x and y.
+
+    The paper's start relative to its cube (3 cm above the centre, so the jaws clear it,
+    and more than 8 cm away, so phase I happens), mirrored on an axis where it would leave
+    the bed.
+    """
+    x, y, z = object_position
+    lo, hi = workspace.lower, workspace.upper
+    sx = x - START_OFFSET_M if x - START_OFFSET_M >= lo[0] else x + START_OFFSET_M
+    sy = y - START_OFFSET_M if y - START_OFFSET_M >= lo[1] else y + START_OFFSET_M
+    return (sx, sy, min(z + HOVER_HEIGHT_M, hi[2]))
+
+
+DEFAULT_START_POSITION: Vec3 = default_start(PAPER_OBJECT_POSITION)
+"""(-0.10, -0.10, -0.285): the paper task's start."""
 @dataclass(frozen=True, slots=True)
 class TaskSpec:
     object: ObjectSpec = field(default_factory=lambda: PRESETS["cube"])
@@ -136,21 +153,27 @@ class TaskSpec:
         friction: float | None = None,
         object_position: Vec3 = PAPER_OBJECT_POSITION,
         target_position: Vec3 = PAPER_TARGET_POSITION,
-        start_position: Vec3 = DEFAULT_START_POSITION,
+        start_position: Vec3 | None = None,
         seed: int = 0,
         pneumatics: bool = True,
+        workspace: Workspace = DEFAULT_WORKSPACE,
     ) -> TaskSpec:
-        """A validated task from a preset name (or spec) plus overrides, as the CLI takes them."""
+        """A validated task from a preset name (or spec) plus overrides, as the CLI takes them.
+
+        Without ``start_position`` the grasper starts at ``default_start(object_position)``.
+        """
         base = preset(object) if isinstance(object, str) else object
+        obj_pos = _vec3("object_position", object_position)
+        start = default_start(obj_pos, workspace) if start_position is None else start_position
         task = cls(
             object=base.with_overrides(mass_kg=mass_kg, size=size, friction=friction),
-            object_position=_vec3("object_position", object_position),
+            object_position=obj_pos,
             target_position=_vec3("target_position", target_position),
-            start_position=_vec3("start_position", start_position),
+            start_position=_vec3("start_position", start),
             seed=int(seed),
             pneumatics=bool(pneumatics),
         )
-        task.validate()
+        task.validate(workspace)
         return task
 
     @classmethod
@@ -183,7 +206,7 @@ class TaskSpec:
             object=spec,
             object_position=data.get("object_position", defaults.object_position),
             target_position=data.get("target_position", defaults.target_position),
-            start_position=data.get("start_position", defaults.start_position),
+            start_position=data.get("start_position"),
             seed=data.get("seed", 0),
             pneumatics=data.get("pneumatics", True),
         )

@@ -10,6 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from controllers import PHASE_NAMES
+from sim.phases import ROMAN
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -29,13 +32,16 @@ def test_json_summary_log_and_plot(tmp_path: Path) -> None:
     for key in ("sim_time_s", "wall_time_s", "phases", "final_object_position",
                 "max_jaw_force_n"):  # fmt: skip
         assert key in summary
-    assert [p["phase"] for p in summary["phases"]][:8] == [
-        "I", "II", "III", "IV", "V", "VI", "VII", "VIII"
-    ]  # fmt: skip
+    assert [(p["phase"], p["roman"], p["name"]) for p in summary["phases"]] == [
+        (k, roman, name) for k, (roman, name) in enumerate(zip(ROMAN, PHASE_NAMES), start=1)
+    ]
     with log.open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == summary["steps"]
-    assert {"t", "phase", "F1", "P_muscle", "sent_jaw_mm", "neuron.close_grasper"} <= set(rows[0])
+    assert {"t_s", "f1_n", "p_muscle_psig", "sent_jaw_mm", "a.close_grasper"} <= set(rows[0])
+    assert (rows[0]["phase"], rows[0]["phase_roman"], rows[0]["phase_name"]) == (
+        "1", "I", "move_to_object"
+    )  # fmt: skip
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
