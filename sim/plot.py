@@ -31,11 +31,12 @@ TITLE_WIDTH = 100
 
 
 def figure_title(object_name: str, task: TaskSpec, result: EpisodeResult) -> str:
-    """E.g. ``cylinder (250 g), seed 4: failed, timeout in phase III ...`` (wrapped)."""
+    """E.g. ``cylinder (250 g), seed 4: failed, timeout in phase III ...``, wrapped."""
     outcome = "succeeded" if result.success else f"failed, {result.reason}"
+    shape = "" if object_name == task.object.shape else f"{task.object.shape}, "
     text = (
-        f"{object_name} ({task.object.shape}, {1000 * task.object.mass_kg:g} g), seed"
-        f" {task.seed}: {outcome} ({result.sim_time_s:.1f} s of sim time)"
+        f"{object_name} ({shape}{1000 * task.object.mass_kg:g} g), seed {task.seed}:"
+        f" {outcome} ({result.sim_time_s:.1f} s of sim time)"
     )
     return "\n".join(textwrap.wrap(text, TITLE_WIDTH))
 

@@ -24,7 +24,9 @@ Vec3 = tuple[float, float, float]
 def controller_thresholds(controller: object) -> Thresholds:
     """The thresholds recorded in ``controller.metadata`` (trained weights), else the defaults."""
     metadata: Any = getattr(controller, "metadata", None)
-    recorded = metadata.get("training", {}).get("thresholds") if isinstance(metadata, dict) else None
+    recorded = (
+        metadata.get("training", {}).get("thresholds") if isinstance(metadata, dict) else None
+    )
     if isinstance(recorded, dict):
         try:
             return Thresholds(**recorded)
@@ -48,7 +50,9 @@ def _grip(forces: Sequence[float], grip_n: float) -> str:
     rest = [i for i in range(len(forces)) if i not in short]
     if not short:
         values = ", ".join(f"{f:.1f}" for f in forces)
-        return f"every jaw just above the {grip_n:g} N grip threshold ({values} N), not yet gripping"
+        return (
+            f"every jaw just above the {grip_n:g} N grip threshold ({values} N), not yet gripping"
+        )
     lacking = ", ".join(str(i + 1) for i in short)
     values = ", ".join(f"{forces[i]:.1f}" for i in short)
     text = f"{_jaws(short)} {lacking} at {values} N of the {grip_n:g} N grip threshold"

@@ -53,6 +53,8 @@ def default_start(object_position: Vec3, workspace: Workspace = DEFAULT_WORKSPAC
 
 DEFAULT_START_POSITION: Vec3 = default_start(PAPER_OBJECT_POSITION)
 """(-0.10, -0.10, -0.285): the paper task's start."""
+
+
 @dataclass(frozen=True, slots=True)
 class TaskSpec:
     object: ObjectSpec = field(default_factory=lambda: PRESETS["cube"])

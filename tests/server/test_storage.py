@@ -9,9 +9,12 @@ from pathlib import Path
 
 import pytest
 
+from controllers import PHASE_NAMES
 from server.step_writer import StepWriter
-from server.steps import STEP_COLUMNS, StepRow, csv_fields, csv_header
+from server.steps import LOG_COLUMN, STEP_COLUMNS, StepRow, csv_fields, csv_header
 from server.trial_store import TrialStore
+from sim.episode_log import FIXED_COLUMNS, VALUE_COLUMNS
+from sim.phases import ROMAN
 
 
 def step(seq: int, n_neurons: int = 5) -> StepRow:
@@ -88,9 +91,21 @@ def test_steps_round_trip_and_csv_matches_json(store: TrialStore) -> None:
     parsed = list(csv.DictReader(io.StringIO(text.getvalue())))
     assert len(parsed) == 1200
     for row, js in zip(parsed, stored, strict=True):
-        assert float(row["t"]) == js["t"] and int(row["phase"]) == js["phase"]
-        assert [float(row[f"a_{n}"]) for n in names] == js["activities"]
-        assert row["obj_z"] == "" and js["obj_z"] is None
+        assert float(row["t_s"]) == js["t"] and int(row["phase"]) == js["phase"]
+        assert row["phase_roman"] == ROMAN[js["phase"] - 1]
+        assert row["phase_name"] == PHASE_NAMES[js["phase"] - 1]
+        assert int(row["step"]) == js["seq"] and int(row["overrun"]) == js["overrun"]
+        assert float(row["p_muscle_psig"]) == js["p_muscle"]
+        assert float(row["p_jaw1_psig"]) == js["p_jaw1"] and float(row["f3_n"]) == js["f3"]
+        assert [float(row[f"a.{n}"]) for n in names] == js["activities"]
+        assert row["obj_z_m"] == "" and js["obj_z"] is None
+
+
+def test_every_stored_column_has_one_log_column() -> None:
+    stored = [c for c in STEP_COLUMNS if c != "activities"]
+    assert list(LOG_COLUMN) == stored
+    assert sorted(LOG_COLUMN.values()) == sorted(VALUE_COLUMNS)
+    assert csv_header(["n0"]) == [*FIXED_COLUMNS, "a.n0"]
 
 
 def test_unfinished_trials_become_interrupted_with_steps_intact(tmp_path: Path) -> None:

@@ -33,7 +33,8 @@ def test_json_summary_log_and_plot(tmp_path: Path) -> None:
                 "max_jaw_force_n"):  # fmt: skip
         assert key in summary
     assert [(p["phase"], p["roman"], p["name"]) for p in summary["phases"]] == [
-        (k, roman, name) for k, (roman, name) in enumerate(zip(ROMAN, PHASE_NAMES), start=1)
+        (k, roman, name)
+        for k, (roman, name) in enumerate(zip(ROMAN, PHASE_NAMES, strict=True), start=1)
     ]
     with log.open() as fh:
         rows = list(csv.DictReader(fh))

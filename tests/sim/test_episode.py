@@ -69,15 +69,42 @@ async def test_instantaneous_pneumatics_is_faster(controller: GrasperController)
     assert instant.sim_time_s < lagged.sim_time_s - 5
 
 
-async def test_timeout_names_the_phase(controller: GrasperController) -> None:
+async def test_timeout_names_the_phase_and_the_distance_left(
+    controller: GrasperController,
+) -> None:
     rig = SimRig(TaskSpec())
     try:
         result = await run_episode(rig, controller, rig.task, max_time_s=2.0)
         assert not result.success
-        assert result.reason is not None and result.reason.startswith("timeout in phase II")
         assert rig.scene.muscle.setpoint == 0.0, "the runner stops the rig on failure"
+        z_now = (await rig.read()).grasper[2]
     finally:
         await rig.close()
+    left_cm = 100 * abs(z_now - -0.315)
+    assert result.reason == (
+        f"timeout in phase II (reach_object) after 2.0 s: grasper {left_cm:.1f} cm from the"
+        " object (0.000, 0.000, -0.315) m, most in z (phase II ends within 1.0 cm)"
+    )
+
+
+async def test_a_stalled_grip_names_the_jaw_that_fell_short(
+    controller: GrasperController,
+) -> None:
+    """The 250 g cylinder with seed 4: jaw 3 never reaches the grip threshold."""
+    task = TaskSpec.from_options(object="cylinder", mass_kg=0.25, seed=4)
+    rig = SimRig(task)
+    try:
+        result = await run_episode(rig, controller, task, max_time_s=25.0)
+        forces = (await rig.read()).jaw_forces
+    finally:
+        await rig.close()
+    assert not result.success and result.phases[-1].roman == "III"
+    f1, f2, f3 = forces
+    assert f3 < 15.0 < min(f1, f2)
+    assert result.reason == (
+        f"timeout in phase III (close_grasper) after 25.0 s: jaw 3 at {f3:.1f} N of the 15 N"
+        f" grip threshold (jaws 1, 2 at {f1:.1f}, {f2:.1f} N)"
+    )
 
 
 class _Flag:
@@ -100,7 +127,7 @@ async def test_stop_flag_aborts_and_hooks_run_every_step(controller: GrasperCont
         paced.append(1)
 
     result = await _run(TaskSpec(), controller, on_step=on_step, pace=pace, stop=flag)
-    assert result.reason is not None and result.reason.startswith("aborted in phase III")
+    assert result.reason == "aborted in phase III (close_grasper)"
     assert len(seen) == len(paced) == len(result.steps)
 
 
