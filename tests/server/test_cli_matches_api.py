@@ -68,8 +68,8 @@ def test_cli_and_api_give_the_same_run_and_the_same_csv(
     cli_header, cli_rows = _rows(log.read_text())
     api_header, api_rows = _rows(server_csv)
     assert cli_header == api_header
-    assert [float(v) for v in (cli_rows[0]["x_g_m"], cli_rows[0]["y_g_m"],
-                               cli_rows[0]["z_g_m"])] == pytest.approx(expected_start, abs=1e-9)  # fmt: skip
+    first = [float(cli_rows[0][k]) for k in ("x_g_m", "y_g_m", "z_g_m")]
+    assert first == pytest.approx(expected_start, abs=1e-9)
     assert len(cli_rows) == len(api_rows) == summary["steps"]
     for cli_row, api_row in zip(cli_rows, api_rows, strict=True):
         assert all(cli_row[k] == "" for k in SERVER_ONLY)
