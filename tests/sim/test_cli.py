@@ -55,6 +55,7 @@ def test_json_summary_log_and_plot(tmp_path: Path) -> None:
         (["--size", "0.1", "0.1", "0.03"], "too wide"),
         (["--object-pos", "0.3", "0", "-0.315"], "off the bed"),
         (["--target-pos", "0.15", "0.15", "-0.30"], "below the platform"),
+        (["--start-pos", "-0.1", "-0.1", "-0.30"], "start_position z = -0.300 m is below"),
     ],
 )
 def test_bad_input_exits_2_with_the_reason(args: list[str], message: str) -> None:
