@@ -8,7 +8,7 @@ from sim.errors import InvalidObject, InvalidPosition, ObjectDoesNotFit, TaskErr
 from sim.geometry import DEFAULT_RANGE
 from sim.objects import FIG8_PRESETS, PRESETS, ObjectSpec, preset
 from sim.sweep import random_task
-from sim.task import TaskSpec
+from sim.task import TaskSpec, default_start
 
 
 def test_paper_task_is_the_default_and_valid() -> None:
@@ -112,3 +112,13 @@ def test_random_sweep_tasks_are_valid_and_reproducible() -> None:
         and t.object.circumradius_xy * 1000 <= DEFAULT_RANGE.max_circumradius_mm
         for t in tasks
     )
+
+
+def test_default_start_hovers_beside_the_object_and_stays_on_the_bed() -> None:
+    assert default_start((0.0, 0.0, -0.315)) == pytest.approx((-0.1, -0.1, -0.285))
+    assert default_start((-0.2, 0.1, -0.3)) == pytest.approx((-0.1, 0.0, -0.27))
+    task = TaskSpec.from_options(object_position=(-0.2, -0.2, -0.315))
+    assert task.start_position == pytest.approx((-0.1, -0.1, -0.285))
+    given = TaskSpec.from_options(start_position=(0.1, 0.1, -0.2))
+    assert given.start_position == (0.1, 0.1, -0.2)
+    assert TaskSpec.from_dict({"object_position": [-0.2, -0.2, -0.315]}) == task
