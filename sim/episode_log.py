@@ -44,6 +44,7 @@ FIXED_COLUMNS: tuple[str, ...] = (
 DERIVED_COLUMNS = ("phase_roman", "phase_name")
 """Columns computed from ``phase``: not part of a row's values."""
 VALUE_COLUMNS = tuple(c for c in FIXED_COLUMNS if c not in DERIVED_COLUMNS)
+_MEASURED = FIXED_COLUMNS[FIXED_COLUMNS.index("phase_name") + 1 :]
 ACTIVITY_PREFIX = "a."
 
 
@@ -64,9 +65,10 @@ def format_row(values: Mapping[str, object], activities: Sequence[float]) -> lis
     phase = values["phase"]
     if not isinstance(phase, int):
         raise TypeError(f"phase must be an int, got {phase!r}")
-    derived = {"phase_roman": roman(phase), "phase_name": phase_name(phase)}
-    fixed = [derived[c] if c in derived else _text(values[c]) for c in FIXED_COLUMNS]
-    return [*fixed, *(repr(float(a)) for a in activities)]
+    return [
+        _text(values["step"]), _text(values["t_s"]), phase, roman(phase), phase_name(phase),
+        *(_text(values[c]) for c in _MEASURED), *(repr(float(a)) for a in activities),
+    ]  # fmt: skip
 
 
 def record_values(index: int, step: StepRecord) -> dict[str, object]:
