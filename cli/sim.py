@@ -63,16 +63,21 @@ def sim(
     ] = None,
     friction: Annotated[float | None, typer.Option("--friction", help="0..2")] = None,
     object_pos: Annotated[
-        Triple | None, typer.Option("--object-pos", help="object centre X Y Z, metres")
+        Triple | None,
+        typer.Option("--object-pos", help="object centre X Y Z, metres", show_default="0 0 -0.315"),
     ] = None,
     target_pos: Annotated[
-        Triple | None, typer.Option("--target-pos", help="target centre X Y Z, metres")
+        Triple | None,
+        typer.Option(
+            "--target-pos", help="target centre X Y Z, metres", show_default="0.15 0.15 -0.335"
+        ),
     ] = None,
     start_pos: Annotated[
         Triple | None,
         typer.Option(
             "--start-pos",
-            help="grasper start X Y Z, metres [default: 3 cm above, 10 cm beside the object]",
+            help="grasper start X Y Z, metres",
+            show_default="3 cm above the object, 10 cm beside it in x and y",
         ),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="placement jitter and sensor noise")] = 0,
