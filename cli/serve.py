@@ -1,4 +1,8 @@
-"""``grasper serve``: the supervisor service (REST, WebSocket, dashboard, 3D view)."""
+"""``grasper serve``: the supervisor service (REST, WebSocket, dashboard, 3D view).
+
+Before anything starts, it binds the HTTP port, takes the database's lock and checks (and
+migrates) the database; any failure there prints one line naming the cause and exits 2.
+"""
 
 from __future__ import annotations
 
@@ -8,40 +12,93 @@ from typing import Annotated, Any
 
 import typer
 
+from server.settings import ServerSettings
+
 RIGS = ("sim", "virtual", "hardware")
+KEEP_ALIVE_S = 5
+MAX_CONNECTIONS = 200
+
+
+def _default(name: str) -> str:
+    """The setting's default as ``--help`` shows it (the settings are the one source)."""
+    field = ServerSettings.model_fields[name]
+    value = field.default_factory() if field.default_factory else field.default  # type: ignore[call-arg]
+    return "none" if value is None or value == [] else str(value).lower()
 
 
 def serve(
     rig: Annotated[
         str | None,
         typer.Option(
-            help="rig beside the simulated one: sim, virtual (in-process firmwares) or hardware"
+            help="rig beside the simulated one: sim, virtual (in-process firmwares) or hardware",
+            show_default=_default("rig"),
         ),
     ] = None,
-    host: Annotated[str | None, typer.Option(help="address to bind [default: 127.0.0.1]")] = None,
-    port: Annotated[int | None, typer.Option(help="TCP port [default: 8000]")] = None,
+    host: Annotated[
+        str | None, typer.Option(help="address to bind", show_default=_default("host"))
+    ] = None,
+    port: Annotated[
+        int | None, typer.Option(help="TCP port (0: any free one)", show_default=_default("port"))
+    ] = None,
     db: Annotated[
-        Path | None, typer.Option(help="SQLite trial log [default: data/grasper.sqlite]")
+        Path | None, typer.Option(help="SQLite trial log", show_default=_default("db"))
     ] = None,
     token: Annotated[
         str | None,
-        typer.Option(help="bearer token required for mutations and streams (needed off loopback)"),
+        typer.Option(
+            help="bearer token for mutations and streams (needed off loopback); visible in"
+            " ps: prefer GRASPER_TOKEN or --token-file",
+            show_default=_default("token"),
+        ),
     ] = None,
-    gantry: Annotated[str | None, typer.Option(help="serial port of the Marlin gantry")] = None,
+    token_file: Annotated[
+        Path | None,
+        typer.Option(help="file holding the bearer token", show_default=_default("token_file")),
+    ] = None,
+    allowed_host: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="another Host name clients use to reach this server (repeatable); loopback"
+            " names and the bound host are always allowed",
+            show_default=_default("allowed_hosts"),
+        ),
+    ] = None,
+    gantry: Annotated[
+        str | None,
+        typer.Option(help="serial port of the Marlin gantry", show_default=_default("gantry_port")),
+    ] = None,
     regulator: Annotated[
-        str | None, typer.Option(help="serial port of the pressure regulator")
+        str | None,
+        typer.Option(
+            help="serial port of the pressure regulator", show_default=_default("regulator_port")
+        ),
     ] = None,
     config: Annotated[
-        Path | None, typer.Option(help="TOML settings file [default: ./grasper.toml if present]")
+        Path | None,
+        typer.Option(help="TOML settings file", show_default="./grasper.toml if present"),
     ] = None,
-    viewer: Annotated[bool | None, typer.Option(help="serve the viser 3D view")] = None,
+    viewer: Annotated[
+        bool | None,
+        typer.Option(help="serve the viser 3D view (loopback only)", show_default="on"),
+    ] = None,
+    viewer_port: Annotated[
+        int | None,
+        typer.Option(
+            help="first port tried by the 3D view (the next free one if taken)",
+            show_default=_default("viewer_port"),
+        ),
+    ] = None,
 ) -> None:
     """Serve the dashboard and API on http://HOST:PORT (settings: CLI > GRASPER_* env > config)."""
     import uvicorn
     from pydantic import ValidationError
 
     from server.app import create_app
-    from server.settings import CONFIG_ENV, ServerSettings
+    from server.db import connect
+    from server.db_lock import DatabaseLock
+    from server.errors import StartupRefused
+    from server.listen import bind_listener
+    from server.settings import CONFIG_ENV
 
     if rig is not None and rig not in RIGS:
         raise typer.BadParameter(f"choose one of {', '.join(RIGS)}", param_hint="--rig")
@@ -53,20 +110,40 @@ def serve(
         "port": port,
         "db": db,
         "token": token,
+        "token_file": token_file,
+        "allowed_hosts": allowed_host or None,
         "gantry_port": gantry,
         "regulator_port": regulator,
         "viewer": viewer,
+        "viewer_port": viewer_port,
     }
     try:
         settings = ServerSettings(**{k: v for k, v in given.items() if v is not None})
-    except (ValidationError, FileNotFoundError) as exc:
+        sock = bind_listener(settings.host, settings.port)
+        lock = DatabaseLock.acquire(settings.db)
+        connect(settings.db, migrate=True).close()
+    except (ValidationError, FileNotFoundError, StartupRefused) as exc:
         typer.secho(f"grasper serve: {_explain(exc)}", fg=typer.colors.RED, err=True)
         raise typer.Exit(2) from None
+    bound_port = sock.getsockname()[1]
     typer.echo(
-        f"grasper: dashboard on http://{settings.host}:{settings.port}  rigs:"
+        f"grasper: dashboard on http://{settings.host}:{bound_port}  rigs:"
         f" {', '.join(settings.rigs)}  log: {settings.db}"
     )
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level="info")
+    server = uvicorn.Server(
+        uvicorn.Config(
+            create_app(settings),
+            log_level="info",
+            timeout_keep_alive=KEEP_ALIVE_S,
+            limit_concurrency=MAX_CONNECTIONS,
+        )
+    )
+    try:
+        server.run(sockets=[sock])
+    finally:
+        lock.release()
+    if not server.started:
+        raise typer.Exit(2)
 
 
 def _explain(exc: Exception) -> str:

@@ -57,20 +57,20 @@ def require_mutation_access(request: Request) -> None:
         )
 
 
-def websocket_access(websocket: WebSocket) -> tuple[bool, str | None]:
-    """``(allowed, subprotocol to accept)`` for a WebSocket handshake."""
+def websocket_access(websocket: WebSocket) -> tuple[tuple[int, str] | None, str | None]:
+    """``(refusal as (status, message) or None, subprotocol to accept)`` for a handshake."""
     if not _same_origin(websocket):
-        return False, None
+        return (status.HTTP_403_FORBIDDEN, "cross-origin stream refused"), None
     expected = _expected_token(websocket)
     if expected is None:
-        return True, None
+        return None, None
     if _matches(_bearer(websocket), expected):
-        return True, None
+        return None, None
     protocols = websocket.scope.get("subprotocols", [])
     if (
         len(protocols) == 2
         and protocols[0] == BEARER_SUBPROTOCOL
         and _matches(protocols[1], expected)
     ):
-        return True, BEARER_SUBPROTOCOL
-    return False, None
+        return None, BEARER_SUBPROTOCOL
+    return (status.HTTP_401_UNAUTHORIZED, "this stream requires a bearer token"), None

@@ -6,7 +6,12 @@
     ├── TrialNotFound      404  no trial with that id
     ├── RigBusy            409  the rig runs another trial (its id is in the body)
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
-    └── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── LogUnavailable     503  the trial log cannot be written (disk full, I/O error)
+    └── StartupRefused          the server must not start (exit code 2, never an HTTP answer)
+        ├── DatabaseRefused     not our database, corrupt, or unreadable (names the file)
+        ├── DatabaseInUse       another live server owns the database (names its pid)
+        └── PortInUse           the HTTP port is taken (names its owner when known)
 
 Device failures during a trial are ``devices.errors.DeviceError``; they end the trial as
 ``failed`` with the error as its reason rather than surfacing as HTTP errors.
@@ -52,3 +57,26 @@ class InvalidTrial(ServerError):
         super().__init__(f"{field}: {reason}", field=field, reason=reason)
         self.field = field
         self.reason = reason
+
+
+class LogUnavailable(ServerError):
+    """Writes to the trial log fail: new trials are refused until a write succeeds again."""
+
+    status_code = 503
+    code = "log_unavailable"
+
+
+class StartupRefused(ServerError):
+    """A reason not to start at all; ``grasper serve`` prints the message and exits 2."""
+
+
+class DatabaseRefused(StartupRefused):
+    code = "database_refused"
+
+
+class DatabaseInUse(StartupRefused):
+    code = "database_in_use"
+
+
+class PortInUse(StartupRefused):
+    code = "port_in_use"

@@ -1,4 +1,9 @@
-"""The API's typed request and response models (what /docs shows)."""
+"""The API's typed request and response models (what /docs shows).
+
+Requests are parsed strictly: no coercion between JSON types (``"seed": true``,
+``"realtime": "no"`` and ``"mass_kg": "1"`` are refused); an integer is accepted where a
+number is expected, and a JSON array where a position is.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +13,9 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 RigName = Literal["sim", "virtual", "hardware"]
 TrialStatus = Literal["queued", "running", "succeeded", "failed", "aborted", "interrupted"]
-Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False)]
+Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False, strict=True)]
 Vec3 = tuple[Coordinate, Coordinate, Coordinate]
-Length = Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False)]
+Length = Annotated[float, Field(gt=0.0, le=0.5, allow_inf_nan=False, strict=True)]
 
 PAPER_OBJECT_POSITION = (0.0, 0.0, -0.315)
 PAPER_TARGET_POSITION = (0.15, 0.15, -0.335)
@@ -27,17 +32,23 @@ class ObjectIn(Strict):
     size: tuple[Length, Length, Length] = Field(
         description="x, y, z extents in metres; cylinder (d, d, h), sphere (d, d, d)"
     )
-    mass_kg: float = Field(gt=0.0, le=5.0, allow_inf_nan=False)
-    friction: float = Field(0.75, ge=0.0, le=2.0, allow_inf_nan=False)
+    mass_kg: float = Field(gt=0.0, le=5.0, allow_inf_nan=False, strict=True)
+    friction: float = Field(0.75, ge=0.0, le=2.0, allow_inf_nan=False, strict=True)
 
 
 class TrialOptions(Strict):
     start_position: Vec3 | None = Field(
         None, description="grasper position at t = 0 (sim; default above and beside the object)"
     )
-    pneumatics: bool = Field(True, description="sim: pneumatic lag model of the muscle")
+    pneumatics: bool = Field(
+        True, strict=True, description="sim: pneumatic lag model of the muscle"
+    )
     max_duration_s: float = Field(
-        120.0, gt=0.0, le=3600.0, description="the trial fails if not done after this long"
+        120.0,
+        gt=0.0,
+        le=3600.0,
+        strict=True,
+        description="the trial fails if not done after this long",
     )
 
 
@@ -59,9 +70,13 @@ class TrialRequest(Strict):
     object: ObjectChoice = Field("cube", description="a preset name (see GET /rig) or a spec")
     object_position: Vec3 = Field(PAPER_OBJECT_POSITION, description="object centre, metres")
     target_position: Vec3 = Field(PAPER_TARGET_POSITION, description="target centre, metres")
-    seed: int = Field(0, ge=0, le=2**31 - 1)
-    realtime: bool = Field(True, description="sim only: false runs as fast as possible")
-    queue: bool = Field(False, description="queue behind a running trial instead of 409")
+    seed: int = Field(0, ge=0, le=2**31 - 1, strict=True)
+    realtime: bool = Field(
+        True, strict=True, description="sim only: false runs as fast as possible"
+    )
+    queue: bool = Field(
+        False, strict=True, description="queue behind a running trial instead of 409"
+    )
     options: TrialOptions = TrialOptions.model_validate({})
 
 
@@ -197,7 +212,11 @@ class HealthOut(BaseModel):
     status: Literal["ok", "degraded"]
     version: str
     rigs: dict[str, bool] = Field(description="rig -> connected")
-    step_writer_ok: bool
+    step_writer_ok: bool = Field(description="the last commit of steps succeeded")
+    log_problem: str | None = Field(None, description="why the trial log cannot be written")
+    problems: list[str] = Field(
+        default_factory=list, description="why the status is degraded (empty when ok)"
+    )
     steps_logged: int = Field(description="steps committed since start-up")
     uptime_s: float
     auth_required: bool

@@ -51,16 +51,42 @@ class ServerSettings(BaseSettings):
     flush_interval_s: float = Field(0.25, gt=0, le=1.0, description="step log commit period")
     viewer: bool = Field(True, description="serve the viser 3D view")
     viewer_port: int = Field(8080, ge=0, le=65535, description="first port tried by the 3D view")
+    token_file: Path | None = Field(
+        None, description="file holding the bearer token (keeps it out of ps and the env)"
+    )
+    allowed_hosts: list[str] = Field(
+        default_factory=list,
+        description="extra Host names clients may use (besides loopback and the bound host)",
+    )
+    max_body_bytes: int = Field(
+        64 * 1024, ge=1024, le=16 * 1024 * 1024, description="largest request body accepted"
+    )
+    body_timeout_s: float = Field(
+        10.0, gt=0, le=300, description="a request body must arrive within this time"
+    )
 
     @model_validator(mode="after")
     def _check_consistent(self) -> ServerSettings:
+        if self.token_file is not None:
+            if self.token is not None:
+                raise ValueError("give the token either directly or as --token-file, not both")
+            try:
+                text = self.token_file.read_text().strip()
+            except OSError as exc:
+                raise ValueError(f"cannot read the token file {self.token_file}: {exc}") from None
+            self.token = SecretStr(text)
         if not is_loopback(self.host) and self.token is None:
             raise ValueError(
                 f"refusing to bind {self.host}: serving beyond this machine needs an access"
                 " token (--token or GRASPER_TOKEN); bind 127.0.0.1 to serve locally without one"
             )
-        if self.token is not None and len(self.token.get_secret_value()) < 8:
-            raise ValueError("the access token must be at least 8 characters long")
+        if self.token is not None:
+            secret = self.token.get_secret_value()
+            if secret != secret.strip() or len(secret) < 8 or any(c.isspace() for c in secret):
+                raise ValueError(
+                    "the access token must be at least 8 characters long, without spaces"
+                    " (a header cannot carry leading or trailing whitespace)"
+                )
         if self.rig == "hardware" and not (self.gantry_port and self.regulator_port):
             raise ValueError(
                 "rig 'hardware' needs both serial ports: --gantry PORT --regulator PORT"

@@ -1,8 +1,10 @@
 """The supervisor: the trial log, the step writer, the live feeds and one session per rig.
 
-``Supervisor.start`` is what the app's lifespan runs: it opens (and migrates) the database,
-marks trials a dead process left running as ``interrupted``, opens the rigs and the 3D
-view. ``stop`` interrupts a running trial, makes every rig safe and flushes the log.
+``Supervisor.start`` is what the app's lifespan runs: it takes the database's lock (one
+server per database), opens (and migrates) it, marks trials a dead process left running as
+``interrupted``, opens the rigs and the 3D view (always on loopback: it has no access
+control). ``stop`` interrupts a running trial, makes every rig safe, flushes the log and
+releases the lock. While the step log cannot be written, new trials are refused (503).
 """
 
 from __future__ import annotations
@@ -15,12 +17,13 @@ import threading
 import time
 from importlib import metadata
 
-from server.errors import InvalidTrial, RigUnavailable, TrialNotFound
+from server.db_lock import DatabaseLock
+from server.errors import InvalidTrial, LogUnavailable, RigUnavailable, TrialNotFound
 from server.feeds import Feeds
 from server.models import TrialRequest
 from server.rig_providers import build_provider
 from server.rig_session import RigSession
-from server.settings import ServerSettings, is_loopback
+from server.settings import ServerSettings
 from server.step_writer import StepWriter
 from server.trial_runner import TrialServices, prepare_trial
 from server.trial_store import TrialRow, TrialStore
@@ -30,6 +33,7 @@ log = logging.getLogger(__name__)
 
 ABORT_WAIT_S = 15.0
 GIL_SWITCH_INTERVAL_S = 0.001
+VIEWER_HOST = "127.0.0.1"
 
 
 def software_version() -> str:
@@ -44,7 +48,12 @@ class Supervisor:
         self.settings = settings
         self.started_monotonic = time.monotonic()
         self.version = software_version()
-        self.store = TrialStore(settings.db)
+        self.lock = DatabaseLock.acquire(settings.db)
+        try:
+            self.store = TrialStore(settings.db)
+        except BaseException:
+            self.lock.release()
+            raise
         self.interrupted_on_start = self.store.mark_interrupted(
             "the server stopped while this trial was running (its steps up to then are kept)",
             "the server stopped before this queued trial started",
@@ -53,8 +62,7 @@ class Supervisor:
         self.feeds = Feeds(asyncio.get_running_loop())
         self.viewer: GantryViewer | None = None
         if settings.viewer:
-            host = "127.0.0.1" if is_loopback(settings.host) else settings.host
-            self.viewer = GantryViewer(host, settings.viewer_port)
+            self.viewer = GantryViewer(VIEWER_HOST, settings.viewer_port)
         self.services = TrialServices(
             store=self.store,
             writer=self.writer,
@@ -92,6 +100,11 @@ class Supervisor:
         if self.viewer is not None:
             self.viewer.stop()
         self.store.close()
+        self.lock.release()
+
+    def log_problem(self) -> str | None:
+        """Why the trial log cannot be written now (None: it can)."""
+        return self.writer.failure or self.store.failure
 
     def session(self, kind: str) -> RigSession:
         try:
@@ -106,6 +119,10 @@ class Supervisor:
     def create_trial(self, request: TrialRequest) -> TrialRow:
         """Validate, admit, record and launch a trial; nothing is written if any step fails."""
         session = self.session(request.rig)
+        if self.writer.failure is not None:
+            raise LogUnavailable(
+                f"new trials are refused while their steps cannot be stored: {self.writer.failure}"
+            )
         if session.provider.persistent and not session.connected:
             raise RigUnavailable(
                 f"rig {request.rig!r} is not connected: {session.last_error or 'not opened'}"

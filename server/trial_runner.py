@@ -25,7 +25,7 @@ from typing import Any, cast
 from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import Rig, RigDescription, Workspace
-from server.errors import InvalidTrial
+from server.errors import InvalidTrial, LogUnavailable
 from server.feeds import Feeds
 from server.models import TrialRequest
 from server.pacing import DeadlinePacer
@@ -248,7 +248,7 @@ class TrialJob:
                 status, reason = "succeeded", None
             else:
                 status, reason = "failed", result.reason
-        except (DeviceError, ControllerError, TaskError, OSError) as exc:
+        except (DeviceError, ControllerError, TaskError, OSError, LogUnavailable) as exc:
             status, reason = "failed", f"{type(exc).__name__}: {exc}"
         except Exception as exc:
             log.exception("trial %d crashed", trial_id)
@@ -260,6 +260,9 @@ class TrialJob:
                 except (DeviceError, OSError) as exc:
                     log.error("releasing rig %s after trial %d: %s", provider.kind, trial_id, exc)
             svc.writer.sync()
+            unstored = svc.writer.take_failure(trial_id)
+            if unstored is not None:
+                status, reason = "failed", unstored
             summary = None
             if recorder is not None:
                 summary = recorder.summary.result(

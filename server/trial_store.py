@@ -5,13 +5,22 @@ lock. Reads use one connection per thread, without any lock: in WAL mode readers
 wait for the writer, so twenty clients polling the list do not queue behind each other.
 Steps are written by ``StepWriter`` on its own connection; long exports open a connection
 of their own.
+
+A write that fails (disk full, I/O error) raises ``LogUnavailable`` naming the file, except
+a trial's final outcome: that is kept in memory, shown by every read, and written by the
+next write that succeeds (or, if none does before a restart, the trial becomes
+``interrupted`` at the next start, like any trial a dead server left running).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import logging
+import sqlite3
 import threading
 from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -20,7 +29,10 @@ from typing import Any
 import sqlite_utils
 
 from server import db as dbmod
+from server.errors import LogUnavailable
 from server.steps import STEP_COLUMNS, from_db
+
+log = logging.getLogger(__name__)
 
 FINAL_STATUSES = ("succeeded", "failed", "aborted", "interrupted")
 _STEP_SELECT = ", ".join(STEP_COLUMNS)
@@ -68,6 +80,47 @@ class TrialStore:
         self._lock = threading.Lock()
         self._local = threading.local()
         self._readers: list[sqlite_utils.Database] = []
+        self._unrecorded: dict[int, dict[str, Any]] = {}
+        """Final outcomes that could not be written yet (trial id -> column values)."""
+        self.failure: str | None = None
+        """Why the last write failed; None while writes succeed."""
+
+    @contextmanager
+    def _writing(self) -> Iterator[sqlite_utils.Database]:
+        """The write connection, under the lock; a failed write becomes ``LogUnavailable``."""
+        with self._lock:
+            try:
+                yield self._db
+                for trial_id, values in list(self._unrecorded.items()):
+                    self._write_outcome(trial_id, values)
+                    del self._unrecorded[trial_id]
+            except sqlite3.Error as exc:
+                if self._db.conn.in_transaction:
+                    self._db.conn.rollback()
+                self.failure = f"the trial log {self.path} cannot be written: {exc}"
+                raise LogUnavailable(self.failure) from None
+            self.failure = None
+
+    def _write_outcome(self, trial_id: int, values: dict[str, Any]) -> None:
+        self._db.execute(
+            "UPDATE trials SET status = ?, reason = ?, finished_at = ?, summary = ?,"
+            " overruns = ? WHERE id = ?",
+            [*values.values(), trial_id],
+        )
+
+    def _with_outcome(self, row: TrialRow) -> TrialRow:
+        values = self._unrecorded.get(row.id)
+        if values is None:
+            return row
+        summary = values["summary"]
+        return dataclasses.replace(
+            row,
+            status=values["status"],
+            reason=values["reason"],
+            finished_at=values["finished_at"],
+            summary=json.loads(summary) if summary else None,
+            overruns=values["overruns"],
+        )
 
     def close(self) -> None:
         with self._lock:
@@ -87,15 +140,15 @@ class TrialStore:
 
     def _one(self, trial_id: int, db: sqlite_utils.Database | None = None) -> TrialRow | None:
         rows = list((db or self._reader()).query("SELECT * FROM trials WHERE id = ?", [trial_id]))
-        return TrialRow.from_record(rows[0]) if rows else None
+        return self._with_outcome(TrialRow.from_record(rows[0])) if rows else None
 
     def create(self, rig: str, config: dict[str, Any], *, status: str = "queued") -> TrialRow:
-        with self._lock:
-            cursor = self._db.execute(
+        with self._writing() as db:
+            cursor = db.execute(
                 "INSERT INTO trials (rig, status, created_at, config) VALUES (?, ?, ?, ?)",
                 [rig, status, utc_now(), json.dumps(config)],
             )
-            row = self._one(int(cursor.lastrowid or 0), self._db)
+            row = self._one(int(cursor.lastrowid or 0), db)
         assert row is not None
         return row
 
@@ -119,12 +172,12 @@ class TrialStore:
             f"SELECT * FROM trials {clause} ORDER BY id DESC LIMIT ? OFFSET ?",
             [*params, limit, offset],
         )
-        return [TrialRow.from_record(r) for r in rows], int(total)
+        return [self._with_outcome(TrialRow.from_record(r)) for r in rows], int(total)
 
     def set_running(self, trial_id: int) -> None:
         """The trial holds its rig from now on (its run info follows from the rig thread)."""
-        with self._lock:
-            self._db.execute(
+        with self._writing() as db:
+            db.execute(
                 "UPDATE trials SET status = 'running', started_at = ? WHERE id = ?",
                 [utc_now(), trial_id],
             )
@@ -133,8 +186,8 @@ class TrialStore:
         self, trial_id: int, neuron_names: Sequence[str], config: dict[str, Any]
     ) -> None:
         """Store what is known once the run starts: neuron names and the full configuration."""
-        with self._lock:
-            self._db.execute(
+        with self._writing() as db:
+            db.execute(
                 "UPDATE trials SET status = 'running', started_at = COALESCE(started_at, ?),"
                 " neuron_names = ?, config = ? WHERE id = ?",
                 [utc_now(), json.dumps(list(neuron_names)), json.dumps(config), trial_id],
@@ -148,25 +201,27 @@ class TrialStore:
         summary: dict[str, Any] | None,
         overruns: int = 0,
     ) -> None:
+        """Record a trial's outcome; never raises for the log (see the module's docstring)."""
         if status not in FINAL_STATUSES:
             raise ValueError(f"{status!r} is not a final trial status")
+        values = {
+            "status": status,
+            "reason": reason,
+            "finished_at": utc_now(),
+            "summary": json.dumps(summary) if summary is not None else None,
+            "overruns": overruns,
+        }
         with self._lock:
-            self._db.execute(
-                "UPDATE trials SET status = ?, reason = ?, finished_at = ?, summary = ?,"
-                " overruns = ? WHERE id = ?",
-                [
-                    status,
-                    reason,
-                    utc_now(),
-                    json.dumps(summary) if summary is not None else None,
-                    overruns,
-                    trial_id,
-                ],
-            )
+            self._unrecorded[trial_id] = values
+        try:
+            with self._writing():
+                pass  # writes the outcome with every other unrecorded one
+        except LogUnavailable as exc:
+            log.error("trial %d ended %s; its outcome is not stored yet: %s", trial_id, status, exc)
 
     def mark_interrupted(self, reason_running: str, reason_queued: str) -> list[int]:
         """Trials a dead process left ``running`` or ``queued`` become ``interrupted``."""
-        with self._lock, self._db.atomic():
+        with self._writing(), self._db.atomic():
             ids = [
                 int(r["id"])
                 for r in self._db.query(
@@ -183,8 +238,8 @@ class TrialStore:
             return ids
 
     def record_event(self, rig: str, kind: str, trial_id: int | None, detail: str) -> None:
-        with self._lock:
-            self._db.execute(
+        with self._writing() as db:
+            db.execute(
                 "INSERT INTO rig_events (rig, at, kind, trial_id, detail) VALUES (?, ?, ?, ?, ?)",
                 [rig, utc_now(), kind, trial_id, detail],
             )

@@ -1,4 +1,4 @@
-"""``GET /health``: is the service up, are its rigs connected, is the step log writing."""
+"""``GET /health``: is the service up, are its rigs connected, can the trial log be written."""
 
 from __future__ import annotations
 
@@ -15,13 +15,19 @@ router = APIRouter(tags=["health"])
 @router.get("/health")
 async def health(sup: SupervisorDep) -> HealthOut:
     rigs = {kind: s.connected for kind, s in sup.sessions.items()}
-    writer_ok = sup.writer.failed is None
-    ok = writer_ok and all(rigs.values())
+    log_problem = sup.log_problem()
+    writer_ok = sup.writer.failure is None
+    ok = log_problem is None and all(rigs.values())
     return HealthOut(
         status="ok" if ok else "degraded",
         version=sup.version,
         rigs=rigs,
         step_writer_ok=writer_ok,
+        log_problem=log_problem,
+        problems=[
+            *([log_problem] if log_problem else []),
+            *(f"rig {kind} is not connected" for kind, up in rigs.items() if not up),
+        ],
         steps_logged=sup.writer.rows_written,
         uptime_s=time.monotonic() - sup.started_monotonic,
         auth_required=sup.settings.token is not None,

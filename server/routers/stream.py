@@ -74,15 +74,24 @@ async def _live_feed(sup: Supervisor, trial_id: int) -> TrialFeed | None:
 
 
 @router.websocket("/trials/{trial_id}/stream")
-async def stream_trial(websocket: WebSocket, trial_id: int) -> None:
+async def stream_trial(websocket: WebSocket, trial_id: str) -> None:
+    """``trial_id`` is parsed here, so that a malformed one is refused with a JSON body."""
     sup: Supervisor = websocket.app.state.supervisor
-    allowed, subprotocol = websocket_access(websocket)
-    if not allowed:
-        await _deny(websocket, 401, "this stream requires 'Authorization: Bearer <token>'")
+    refusal, subprotocol = websocket_access(websocket)
+    if refusal is not None:
+        await _deny(websocket, *refusal)
         return
-    if not 1 <= trial_id <= 2**62 or sup.store.get(trial_id) is None:
-        await _deny(websocket, 404, f"no trial with id {trial_id}")
+    digits = trial_id.isascii() and trial_id.isdigit() and len(trial_id) <= 19
+    number = int(trial_id) if digits else 0
+    if not 1 <= number <= 2**62 or sup.store.get(number) is None:
+        await _deny(websocket, 404, f"no trial with id {trial_id[:40]!r}")
         return
+    await _serve(websocket, sup, number, subprotocol)
+
+
+async def _serve(
+    websocket: WebSocket, sup: Supervisor, trial_id: int, subprotocol: str | None
+) -> None:
     await websocket.accept(subprotocol=subprotocol)
     try:
         feed = await _live_feed(sup, trial_id)

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import csv
 import io
+import logging
+import sqlite3
 from collections.abc import Iterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path, Query
+from fastapi import APIRouter, Body, Path, Query
 from fastapi.responses import StreamingResponse
 
 from server.deps import MUTATION, SupervisorDep
@@ -28,12 +30,17 @@ from server.models import (
 from server.steps import csv_fields, csv_header
 from server.trial_store import TrialRow
 
+log = logging.getLogger(__name__)
 router = APIRouter(tags=["trials"])
 NOT_FOUND: dict[int | str, dict[str, Any]] = {
     404: {"model": ErrorOut, "description": "no such trial"}
 }
 CSV_BATCH = 500
 TrialId = Annotated[int, Path(ge=1, le=2**62, description="trial id")]
+
+
+class ExportCutOff(Exception):
+    """Raised inside a started CSV stream; the server then drops the connection."""
 
 
 def trial_out(row: TrialRow, steps: int | None = None) -> TrialOut:
@@ -61,11 +68,17 @@ def trial_out(row: TrialRow, steps: int | None = None) -> TrialOut:
     responses={
         409: {"model": ErrorOut, "description": "rig busy (running trial id in detail)"},
         422: {"model": ErrorOut, "description": "invalid request (field and reason)"},
+        503: {"model": ErrorOut, "description": "the trial log cannot be written now"},
     },
 )
-def create_trial(request: TrialRequest, sup: SupervisorDep) -> TrialOut:
-    """Start a trial now, or queue it behind the running one when ``queue`` is true."""
-    return trial_out(sup.create_trial(request))
+def create_trial(
+    sup: SupervisorDep, request: Annotated[TrialRequest | None, Body()] = None
+) -> TrialOut:
+    """Start a trial now, or queue it behind the running one when ``queue`` is true.
+
+    Every field is optional: no body at all is the same as ``{}``.
+    """
+    return trial_out(sup.create_trial(request or TrialRequest.model_validate({})))
 
 
 @router.get("/trials")
@@ -123,7 +136,11 @@ def get_steps(
     response_class=StreamingResponse,
 )
 def export_steps_csv(trial_id: TrialId, sup: SupervisorDep) -> StreamingResponse:
-    """Every logged step as CSV, streamed page by page (one ``a_<neuron>`` column per neuron)."""
+    """Every logged step as CSV, streamed page by page (one ``a_<neuron>`` column per neuron).
+
+    If reading the log fails once the answer has started, the connection is dropped
+    without the final chunk, so a client can tell a cut export from a complete one.
+    """
     row = sup.trial(trial_id)
     rows = sup.store.iter_step_rows(trial_id)
 
@@ -131,12 +148,16 @@ def export_steps_csv(trial_id: TrialId, sup: SupervisorDep) -> StreamingResponse
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(csv_header(row.neuron_names))
-        for count, values in enumerate(rows, start=1):
-            writer.writerow(csv_fields(values))
-            if count % CSV_BATCH == 0:
-                yield buffer.getvalue()
-                buffer.seek(0)
-                buffer.truncate()
+        try:
+            for count, values in enumerate(rows, start=1):
+                writer.writerow(csv_fields(values))
+                if count % CSV_BATCH == 0:
+                    yield buffer.getvalue()
+                    buffer.seek(0)
+                    buffer.truncate()
+        except sqlite3.Error as exc:
+            log.error("CSV export of trial %d cut off: %s", trial_id, exc)
+            raise ExportCutOff(f"trial {trial_id}: {exc}") from None
         yield buffer.getvalue()
 
     return StreamingResponse(
