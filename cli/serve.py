@@ -7,12 +7,16 @@ migrates) the database; any failure there prints one line naming the cause and e
 from __future__ import annotations
 
 import os
+import socket
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from server.settings import ServerSettings
+
+if TYPE_CHECKING:
+    from server.db_lock import DatabaseLock
 
 RIGS = ("sim", "virtual", "hardware")
 KEEP_ALIVE_S = 5
@@ -94,10 +98,7 @@ def serve(
     from pydantic import ValidationError
 
     from server.app import create_app
-    from server.db import connect
-    from server.db_lock import DatabaseLock
     from server.errors import StartupRefused
-    from server.listen import bind_listener
     from server.settings import CONFIG_ENV
 
     if rig is not None and rig not in RIGS:
@@ -119,9 +120,7 @@ def serve(
     }
     try:
         settings = ServerSettings(**{k: v for k, v in given.items() if v is not None})
-        sock = bind_listener(settings.host, settings.port)
-        lock = DatabaseLock.acquire(settings.db)
-        connect(settings.db, migrate=True).close()
+        sock, lock = _prepare(settings)
     except (ValidationError, FileNotFoundError, StartupRefused) as exc:
         typer.secho(f"grasper serve: {_explain(exc)}", fg=typer.colors.RED, err=True)
         raise typer.Exit(2) from None
@@ -144,6 +143,26 @@ def serve(
         lock.release()
     if not server.started:
         raise typer.Exit(2)
+
+
+def _prepare(settings: ServerSettings) -> tuple[socket.socket, DatabaseLock]:
+    """Bind the port, take the database's lock, check and migrate it; undo all on failure."""
+    from server.db import connect
+    from server.db_lock import DatabaseLock
+    from server.listen import bind_listener
+
+    sock = bind_listener(settings.host, settings.port)
+    try:
+        lock = DatabaseLock.acquire(settings.db)
+        try:
+            connect(settings.db, migrate=True).close()
+        except BaseException:
+            lock.release()
+            raise
+    except BaseException:
+        sock.close()
+        raise
+    return sock, lock
 
 
 def _explain(exc: Exception) -> str:

@@ -7,6 +7,7 @@ import csv
 import io
 import json
 import os
+import resource
 import signal
 import socket
 import subprocess
@@ -22,6 +23,18 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import typer; from cli.serve import serve; typer.run(serve)"
 
 
+def serve_command(*args: str) -> list[str]:
+    """The command line of ``grasper serve ARGS`` as the tests and benchmarks run it."""
+    return [sys.executable, "-c", LAUNCH, *args]
+
+
+def run_serve(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
+    """``grasper serve ARGS`` expected to exit by itself (a refused start)."""
+    return subprocess.run(
+        serve_command(*args), cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -32,9 +45,16 @@ class ServerProcess:
     """``grasper serve`` in a child process (the same code path, without the CLI group)."""
 
     def __init__(
-        self, db: Path, *args: str, env: dict[str, str] | None = None, viewer: bool = False
+        self,
+        db: Path,
+        *args: str,
+        env: dict[str, str] | None = None,
+        viewer: bool = False,
+        file_size_limit: int | None = None,
     ) -> None:
+        """``file_size_limit``: RLIMIT_FSIZE of the server (bytes per file), a full disk."""
         self.db = db
+        self.file_size_limit = file_size_limit
         self.args = (*args, "--viewer" if viewer else "--no-viewer")
         self.env = {**os.environ, **(env or {})}
         self.port = free_port()
@@ -50,19 +70,15 @@ class ServerProcess:
         return f"ws://127.0.0.1:{self.port}"
 
     def start(self, timeout: float = 30.0) -> ServerProcess:
-        cmd = [
-            sys.executable,
-            "-c",
-            LAUNCH,
-            "--port",
-            str(self.port),
-            "--db",
-            str(self.db),
-            *self.args,
-        ]
+        cmd = serve_command("--port", str(self.port), "--db", str(self.db), *self.args)
         with open(self.log, "ab") as log:
             self.proc = subprocess.Popen(
-                cmd, cwd=ROOT, env=self.env, stdout=log, stderr=subprocess.STDOUT
+                cmd,
+                cwd=ROOT,
+                env=self.env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                preexec_fn=self._limit_file_size if self.file_size_limit else None,
             )
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -74,6 +90,11 @@ class ServerProcess:
             except httpx.TransportError:
                 time.sleep(0.1)
         raise TimeoutError(f"server did not come up: {self.log.read_text()[-3000:]}")
+
+    def _limit_file_size(self) -> None:
+        """In the child: writes beyond the limit fail with EFBIG (Python ignores SIGXFSZ)."""
+        assert self.file_size_limit is not None
+        resource.setrlimit(resource.RLIMIT_FSIZE, (self.file_size_limit, self.file_size_limit))
 
     def kill(self) -> None:
         """SIGKILL: the process gets no chance to clean up."""

@@ -158,6 +158,8 @@ class StepRecorder:
         )
         assert len(row) == len(STEP_COLUMNS)
         svc = self.services
+        if svc.writer.failure is not None:  # a trial must not run on without its log
+            raise LogUnavailable(f"the trial stopped: {svc.writer.failure}")
         svc.writer.submit(self.trial_id, row)
         message = to_message(row)
         svc.feeds.publish(self.trial_id, self.seq, json.dumps({"type": "step", "step": message}))

@@ -1,0 +1,154 @@
+"""Start-up refusals: exit code 2 and one line naming the cause, nothing touched."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import socket
+import sqlite3
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from cli.main import app
+from harness.server_process import ServerProcess, free_port, run_serve, wait_status
+from server.db import APPLICATION_ID
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _refused(*args: str) -> str:
+    """Run ``grasper serve ARGS`` expecting a refusal; its stderr."""
+    result = run_serve("--port", "0", "--no-viewer", *args)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    return result.stderr
+
+
+@pytest.mark.parametrize(
+    "schema",
+    [
+        "CREATE TABLE notes (id INTEGER PRIMARY KEY, text TEXT); INSERT INTO notes VALUES (1, 'x')",
+        "CREATE TABLE trials (id INTEGER PRIMARY KEY, name TEXT); INSERT INTO trials VALUES (1, 'a')",
+        "PRAGMA application_id = 1234; CREATE TABLE trials (id INTEGER PRIMARY KEY)",
+    ],
+)
+def test_a_database_that_is_not_ours_is_refused_untouched(tmp_path: Path, schema: str) -> None:
+    db = tmp_path / "other.sqlite"
+    with sqlite3.connect(db) as conn:
+        conn.executescript(schema)
+    conn.close()
+    before = _digest(db)
+    stderr = _refused("--db", str(db))
+    assert str(db) in stderr and "refusing to touch it" in stderr
+    assert _digest(db) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.sqlite", "other.sqlite.lock"]
+
+
+def test_a_corrupt_database_is_refused_at_start_up(tmp_path: Path) -> None:
+    db = tmp_path / "log.sqlite"
+    server = ServerProcess(db).start()
+    with server.client() as c:
+        trial = c.post("/trials", json={"realtime": False}).json()
+        wait_status(c, trial["id"], {"succeeded", "failed"}, timeout=120)
+    server.stop()
+    size = db.stat().st_size
+    with open(db, "r+b") as f:  # random bytes over three pages in the steps' part of the file
+        for page in (size // 4096 // 2, size // 4096 // 2 + 2, size // 4096 - 2):
+            f.seek(page * 4096)
+            f.write(os.urandom(4096))
+    before = _digest(db)
+    stderr = _refused("--db", str(db))
+    assert f"the trial log {db} is corrupt" in stderr or "unreadable or corrupt" in stderr
+    assert _digest(db) == before
+
+
+def test_new_databases_are_marked_ours(tmp_path: Path) -> None:
+    db = tmp_path / "new.sqlite"
+    ServerProcess(db).start().stop()
+    with sqlite3.connect(db) as conn:
+        assert conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
+    conn.close()
+
+
+def test_a_second_server_on_the_same_database_is_refused_and_touches_nothing(
+    tmp_path: Path,
+) -> None:
+    db = tmp_path / "log.sqlite"
+    first = ServerProcess(db).start()
+    try:
+        with first.client() as c:
+            trial_id = c.post("/trials", json={"options": {"max_duration_s": 600}}).json()["id"]
+            wait_status(c, trial_id, {"running"})
+            stderr = _refused("--db", str(db))
+            assert str(db) in stderr and f"pid {first.proc.pid}" in stderr  # type: ignore[union-attr]
+            assert c.get(f"/trials/{trial_id}").json()["status"] == "running"
+        first.kill()  # the kernel releases a dead server's lock
+        second = ServerProcess(db).start()
+        with second.client() as c:
+            trial = c.get(f"/trials/{trial_id}").json()
+            assert trial["status"] == "interrupted"
+        second.stop()
+    finally:
+        first.stop()
+
+
+def test_a_taken_port_is_named_with_its_owner_before_anything_starts(tmp_path: Path) -> None:
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen(1)
+        port = holder.getsockname()[1]
+        result = run_serve("--port", str(port), "--no-viewer", "--db", str(tmp_path / "x.sqlite"))
+    assert result.returncode == 2
+    assert f"port {port} on 127.0.0.1 is already in use by pid {os.getpid()}" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "x.sqlite").exists()
+
+
+def test_help_shows_every_default_and_the_viewer_port() -> None:
+    text = CliRunner().invoke(app, ["serve", "--help"], env={"COLUMNS": "200"}).output
+    for default in ("127.0.0.1", "8000", "data/grasper.sqlite", "8080", "sim"):
+        assert f"[default: ({default})]" in text, default
+    assert "--viewer-port" in text and "--token-file" in text and "--allowed-host" in text
+
+
+@pytest.mark.parametrize("token", ["        ", "  padded-token  ", "two words here"])
+def test_tokens_a_header_cannot_carry_are_refused(tmp_path: Path, token: str) -> None:
+    stderr = _refused("--token", token, "--db", str(tmp_path / "x.sqlite"))
+    assert "without spaces" in stderr
+
+
+def test_the_token_can_come_from_a_file(tmp_path: Path) -> None:
+    secret = tmp_path / "token"
+    secret.write_text("file-token-123\n")
+    server = ServerProcess(tmp_path / "log.sqlite", "--token-file", str(secret)).start()
+    try:
+        with server.client() as c:
+            assert c.post("/rig/estop").status_code == 401
+            ok = c.post("/rig/estop", headers={"Authorization": "Bearer file-token-123"})
+            assert ok.status_code == 200
+    finally:
+        server.stop()
+    assert "file-token-123" not in " ".join(server.args)
+
+
+def test_off_loopback_the_3d_view_stays_on_loopback(tmp_path: Path) -> None:
+    server = ServerProcess(
+        tmp_path / "log.sqlite",
+        "--host",
+        "0.0.0.0",
+        "--token",
+        "open-token-123",
+        "--viewer-port",
+        str(free_port()),
+        viewer=True,
+    ).start()
+    try:
+        with server.client() as c:
+            url = c.get("/rig").json()["viewer_url"]
+    finally:
+        server.stop()
+    assert url.startswith("http://127.0.0.1:")
