@@ -4,6 +4,7 @@ and helpers to follow its trials (used by the tests and by bench/server.py)."""
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import os
@@ -33,6 +34,18 @@ def run_serve(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[
     return subprocess.run(
         serve_command(*args), cwd=ROOT, capture_output=True, text=True, timeout=timeout
     )
+
+
+def refused_start(*args: str) -> str:
+    """Run ``grasper serve ARGS`` expecting a refusal (exit 2, no traceback); its stderr."""
+    result = run_serve("--port", "0", "--no-viewer", *args)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    return result.stderr
+
+
+def file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def free_port() -> int:

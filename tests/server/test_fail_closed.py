@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import sqlite3
 from pathlib import Path
 
-from harness.server_process import ServerProcess, wait_status
+import httpx
+import pytest
+
+from harness.server_process import ServerProcess, file_digest, refused_start, wait_status
 
 FILE_SIZE_LIMIT = 200_000
 """Bytes per file: the schema and a trial's row fit, a trial's steps do not (a full disk)."""
@@ -40,3 +45,35 @@ def test_a_full_disk_fails_the_trial_degrades_health_and_refuses_new_trials(
         server.stop()
     log = server.log.read_text()
     assert " 500 " not in log and "Traceback" not in log, log[-3000:]
+
+
+def test_a_corrupt_log_cuts_the_export_visibly_and_is_refused_at_the_next_start(
+    tmp_path: Path,
+) -> None:
+    db = tmp_path / "log.sqlite"
+    server = ServerProcess(db).start()
+    try:
+        with server.client() as c:
+            trial_id = c.post("/trials", json={"realtime": False}).json()["id"]
+            wait_status(c, trial_id, {"succeeded", "failed"}, timeout=120)
+            with sqlite3.connect(db) as conn:  # every step into the main file
+                conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            conn.close()
+            pages = db.stat().st_size // 4096
+            with open(db, "r+b") as f:  # random bytes over the later half: the steps
+                for page in range(pages // 2, pages):
+                    f.seek(page * 4096 + 100)
+                    f.write(os.urandom(3000))
+            with (
+                pytest.raises(httpx.RemoteProtocolError, match="incomplete chunked read"),
+                c.stream("GET", f"/trials/{trial_id}/steps.csv") as export,
+            ):
+                assert export.status_code == 200
+                for _ in export.iter_bytes():
+                    pass
+    finally:
+        server.stop()
+    before = file_digest(db)
+    stderr = refused_start("--db", str(db))
+    assert f"the trial log {db} is" in stderr and "corrupt" in stderr
+    assert file_digest(db) == before

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
 import socket
 import sqlite3
@@ -12,27 +11,22 @@ import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
-from harness.server_process import ServerProcess, free_port, run_serve, wait_status
+from harness.server_process import (
+    ServerProcess,
+    file_digest,
+    free_port,
+    refused_start,
+    run_serve,
+    wait_status,
+)
 from server.db import APPLICATION_ID
-
-
-def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _refused(*args: str) -> str:
-    """Run ``grasper serve ARGS`` expecting a refusal; its stderr."""
-    result = run_serve("--port", "0", "--no-viewer", *args)
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr + result.stdout
-    return result.stderr
 
 
 @pytest.mark.parametrize(
     "schema",
     [
         "CREATE TABLE notes (id INTEGER PRIMARY KEY, text TEXT); INSERT INTO notes VALUES (1, 'x')",
-        "CREATE TABLE trials (id INTEGER PRIMARY KEY, name TEXT); INSERT INTO trials VALUES (1, 'a')",
+        "CREATE TABLE trials (id INTEGER PRIMARY KEY, n TEXT); INSERT INTO trials VALUES (1, 'a')",
         "PRAGMA application_id = 1234; CREATE TABLE trials (id INTEGER PRIMARY KEY)",
     ],
 )
@@ -41,29 +35,11 @@ def test_a_database_that_is_not_ours_is_refused_untouched(tmp_path: Path, schema
     with sqlite3.connect(db) as conn:
         conn.executescript(schema)
     conn.close()
-    before = _digest(db)
-    stderr = _refused("--db", str(db))
+    before = file_digest(db)
+    stderr = refused_start("--db", str(db))
     assert str(db) in stderr and "refusing to touch it" in stderr
-    assert _digest(db) == before
+    assert file_digest(db) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["other.sqlite", "other.sqlite.lock"]
-
-
-def test_a_corrupt_database_is_refused_at_start_up(tmp_path: Path) -> None:
-    db = tmp_path / "log.sqlite"
-    server = ServerProcess(db).start()
-    with server.client() as c:
-        trial = c.post("/trials", json={"realtime": False}).json()
-        wait_status(c, trial["id"], {"succeeded", "failed"}, timeout=120)
-    server.stop()
-    size = db.stat().st_size
-    with open(db, "r+b") as f:  # random bytes over three pages in the steps' part of the file
-        for page in (size // 4096 // 2, size // 4096 // 2 + 2, size // 4096 - 2):
-            f.seek(page * 4096)
-            f.write(os.urandom(4096))
-    before = _digest(db)
-    stderr = _refused("--db", str(db))
-    assert f"the trial log {db} is corrupt" in stderr or "unreadable or corrupt" in stderr
-    assert _digest(db) == before
 
 
 def test_new_databases_are_marked_ours(tmp_path: Path) -> None:
@@ -83,7 +59,7 @@ def test_a_second_server_on_the_same_database_is_refused_and_touches_nothing(
         with first.client() as c:
             trial_id = c.post("/trials", json={"options": {"max_duration_s": 600}}).json()["id"]
             wait_status(c, trial_id, {"running"})
-            stderr = _refused("--db", str(db))
+            stderr = refused_start("--db", str(db))
             assert str(db) in stderr and f"pid {first.proc.pid}" in stderr  # type: ignore[union-attr]
             assert c.get(f"/trials/{trial_id}").json()["status"] == "running"
         first.kill()  # the kernel releases a dead server's lock
@@ -116,8 +92,8 @@ def test_help_shows_every_default_and_the_viewer_port() -> None:
 
 
 @pytest.mark.parametrize("token", ["        ", "  padded-token  ", "two words here"])
-def test_tokens_a_header_cannot_carry_are_refused(tmp_path: Path, token: str) -> None:
-    stderr = _refused("--token", token, "--db", str(tmp_path / "x.sqlite"))
+def test_tokens_a_header_cannot_carry_arerefused_start(tmp_path: Path, token: str) -> None:
+    stderr = refused_start("--token", token, "--db", str(tmp_path / "x.sqlite"))
     assert "without spaces" in stderr
 
 
