@@ -14,7 +14,13 @@
    The same pacer with nothing to do runs beside it in a process of its own: the machine's
    own scheduling jitter during the load (before it, alone, too).
 
+3. ``--hostile`` (instead of 1 and 2): two paced trials one after the other on one server,
+   the first alone, the second beside ``bench.hostile_clients`` (oversized, chunked,
+   largest-accepted and stalled uploads from a process of their own): the loop's overruns
+   and period error side by side, and how the hostile requests were answered.
+
     .venv/bin/python -m bench.server [--rig virtual|sim] [--duration 30] [--json out.json]
+    .venv/bin/python -m bench.server --hostile [--rig virtual] [--duration 20]
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from typing import Any
 
 import websockets
 
+from bench import hostile_clients
 from controllers import GrasperController
 from harness.server_process import ServerProcess
 from server.pacing import DeadlinePacer
@@ -241,6 +248,73 @@ def bench_under_load(rig: str, duration: float, interval: float) -> dict[str, An
     }
 
 
+def _paced_trial(server: ServerProcess, rig: str, duration: float, hostile: int) -> dict[str, Any]:
+    """One paced trial for ``duration`` s, beside ``hostile`` hostile clients if any."""
+    with server.client() as client:
+        body = {"rig": rig, "realtime": True, "options": {"max_duration_s": duration + 60}}
+        trial_id = client.post("/trials", json=body).raise_for_status().json()["id"]
+        answers: dict[str, int] = {}
+        floor_results: multiprocessing.Queue[dict[str, Any]] = multiprocessing.Queue()
+        floor = multiprocessing.Process(target=_floor_process, args=(duration, floor_results))
+        floor.start()
+        if hostile:
+            results: multiprocessing.Queue[dict[str, int]] = multiprocessing.Queue()
+            clients = multiprocessing.Process(
+                target=hostile_clients.run, args=(server.port, hostile, duration, results)
+            )
+            clients.start()
+            answers = results.get(timeout=duration + 120)
+            clients.join(10)
+        else:
+            time.sleep(duration)
+        trial = client.post(f"/trials/{trial_id}/abort").json()
+        steps = client.get(f"/trials/{trial_id}").json()["steps"]
+        beside = floor_results.get(timeout=60)
+        floor.join(10)
+    summary = trial["summary"] or {}
+    return {
+        "floor": beside,
+        "steps": steps,
+        "overruns": summary.get("overruns"),
+        "p99_period_error_ms": summary.get("p99_period_error_ms"),
+        "max_period_error_ms": summary.get("max_period_error_ms"),
+        "answers": answers,
+    }
+
+
+def bench_hostile(rig: str, duration: float, clients: int = 4) -> dict[str, Any]:
+    tmp = Path(tempfile.mkdtemp())
+    args = ("--rig", rig) if rig != "sim" else ()
+    server = ServerProcess(tmp / "bench.sqlite", *args).start()
+    try:
+        quiet = _paced_trial(server, rig, duration, 0)
+        hostile = _paced_trial(server, rig, duration, clients)
+        with server.client() as client:
+            ok = client.get("/health").json()["status"]
+    finally:
+        server.stop()
+    return {
+        "rig": rig,
+        "duration_s": duration,
+        "quiet": quiet,
+        "hostile": hostile,
+        "health": ok,
+    }
+
+
+def _print_hostile(result: dict[str, Any]) -> None:
+    for label in ("quiet", "hostile"):
+        r = result[label]
+        print(
+            f"{label:>7}: {r['overruns']} of {r['steps']} steps > 5 ms late, period error p99"
+            f" {r['p99_period_error_ms']:.1f} / max {r['max_period_error_ms']:.1f} ms"
+        )
+        _print_floor("   floor beside it (pacer alone, own process)", r["floor"])
+    for answer, count in sorted(result["hostile"]["answers"].items()):
+        print(f"  {answer}: {count}")
+    print(f"health after: {result['health']}")
+
+
 def _print_floor(label: str, floor: dict[str, Any]) -> None:
     print(
         f"{label}: period error p50 {floor['p50_period_error_ms']:.2f} / p99"
@@ -257,7 +331,14 @@ def main() -> None:
     parser.add_argument("--rows", type=int, default=100_000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--hostile", action="store_true", help="overruns under hostile uploads")
     args = parser.parse_args()
+    if args.hostile:
+        hostile = bench_hostile(args.rig, args.duration)
+        _print_hostile(hostile)
+        if args.json:
+            args.json.write_text(json.dumps(hostile, indent=2))
+        return
     logging_result = bench_logging(args.rows, args.repeats)
     print(
         f"step logging: {logging_result['median_steps_per_s']:.0f} steps/s sustained"

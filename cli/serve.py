@@ -21,6 +21,8 @@ if TYPE_CHECKING:
 RIGS = ("sim", "virtual", "hardware")
 KEEP_ALIVE_S = 5
 MAX_CONNECTIONS = 200
+MAX_HEADER_BYTES = 16 * 1024
+"""h11 (not httptools, which has no bound) refuses a request line and headers above this."""
 
 
 def _default(name: str) -> str:
@@ -133,6 +135,8 @@ def serve(
         uvicorn.Config(
             create_app(settings),
             log_level="info",
+            http="h11",
+            h11_max_incomplete_event_size=MAX_HEADER_BYTES,
             timeout_keep_alive=KEEP_ALIVE_S,
             limit_concurrency=MAX_CONNECTIONS,
         )

@@ -2,7 +2,9 @@
 
 FastAPI answers some malformed bodies with ``400`` and a character offset for a field;
 this check gives every such body one answer (422, ``field: "body"``) with a reason a
-person can act on, and bounds what parsing may cost: nesting depth and number length.
+person can act on, and bounds what handling may cost: nesting depth, number length and
+the count of values (validating thousands of unknown keys costs ~15 ms of CPU held under
+the GIL, beside the control loops; a trial request has fewer than 40 values).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from typing import Any
 
 MAX_DEPTH = 32
 MAX_NUMBER_CHARS = 40
+MAX_VALUES = 500
 
 
 class MalformedBody(ValueError):
@@ -31,20 +34,23 @@ def _bounded(parse: type[int] | type[float]) -> Any:
     return parse_number
 
 
-def _depth(value: Any) -> int:
-    """Nesting depth of a parsed document, without recursion."""
-    deepest, pending = 0, [(value, 1)]
+def _check_shape(value: Any) -> None:
+    """Bound the nesting depth and the count of values, without recursion."""
+    pending, count = [(value, 1)], 0
     while pending:
         item, depth = pending.pop()
+        count += 1
+        if count > MAX_VALUES:
+            raise MalformedBody(f"more than {MAX_VALUES} values (a trial request has < 40)")
         if isinstance(item, dict | list):
-            deepest = max(deepest, depth)
+            if depth > MAX_DEPTH:
+                raise MalformedBody(f"nested deeper than {MAX_DEPTH} levels")
             children = item.values() if isinstance(item, dict) else item
             pending.extend((child, depth + 1) for child in children)
-    return deepest
 
 
 def check_json(body: bytes) -> None:
-    """Raise ``MalformedBody`` unless ``body`` is UTF-8 JSON of bounded depth and numbers."""
+    """Raise ``MalformedBody`` unless ``body`` is UTF-8 JSON of bounded depth, size, numbers."""
     try:
         text = body.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -57,5 +63,4 @@ def check_json(body: bytes) -> None:
         ) from None
     except RecursionError:
         raise MalformedBody(f"nested deeper than {MAX_DEPTH} levels") from None
-    if _depth(value) > MAX_DEPTH:
-        raise MalformedBody(f"nested deeper than {MAX_DEPTH} levels")
+    _check_shape(value)

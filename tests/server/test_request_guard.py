@@ -40,12 +40,9 @@ def test_foreign_host_names_are_refused_with_421_for_http_and_websocket(
         assert c.get("/trials").json()["total"] == 0
         for host in (f"localhost:{port}", f"127.0.0.1:{port}", f"LAB.example:{port}"):
             assert c.get("/health", headers={"Host": host}).status_code == 200, host
-    with pytest.raises(InvalidStatus) as refused:
-        connect(
-            f"{guarded.ws_url}/trials/1/stream",
-            additional_headers={"Host": f"evil.example:{port}"},
-            open_timeout=5,
-        )
+    loopback = socket.create_connection(("127.0.0.1", port), timeout=5)
+    with pytest.raises(InvalidStatus) as refused:  # ws://evil.example:PORT, resolved to us
+        connect(f"ws://evil.example:{port}/trials/1/stream", sock=loopback, open_timeout=5)
     assert refused.value.response.status_code == 421
     assert b"misdirected_request" in refused.value.response.body
 
@@ -64,11 +61,11 @@ def test_oversized_and_stalled_bodies_are_refused_quickly(guarded: ServerProcess
 
         answer = c.post("/trials", content=chunked())  # no Content-Length: counted as read
         assert answer.status_code == 413
-        many = json.dumps({f"k{i}": 0 for i in range(3000)})
+        many = json.dumps({f"k{i}": 0 for i in range(300)})
         answer = c.post("/trials", content=many, headers={"Content-Type": "application/json"})
         assert answer.status_code == 422
         assert len(answer.json()["detail"]) == 20
-        assert answer.json()["message"].endswith("and 2980 more errors")
+        assert answer.json()["message"].endswith("and 280 more errors")
 
     with socket.create_connection(("127.0.0.1", guarded.port), timeout=10) as sock:
         sock.sendall(
@@ -91,6 +88,7 @@ def test_oversized_and_stalled_bodies_are_refused_quickly(guarded: ServerProcess
         (b'{"object": "\xff\xfe"}', "not valid UTF-8"),
         (b"[" * 1000 + b"]" * 1000, "nested deeper"),
         (b'{"seed": ' + b"9" * 5000 + b"}", "a number of 5000 characters"),
+        (json.dumps({f"k{i}": 0 for i in range(3000)}).encode(), "more than 500 values"),
     ],
 )
 def test_malformed_bodies_are_422_on_the_body_field(
