@@ -1,9 +1,9 @@
 """Hostile HTTP clients for ``bench.server --hostile``, run in a process of their own.
 
 Each client thread repeats, over raw sockets: an 8.5 MB JSON body of 714 285 unknown keys
-with its ``Content-Length``, the same body chunked (no length), and the largest body the
-server accepts (64 KiB of unknown keys, the most validation work one request can ask
-for within the size limit). One more thread keeps ``STALLED`` uploads open that send half a body and stop.
+with its ``Content-Length``, the same body chunked (no length), and 64 KiB of unknown
+keys (the costliest body within the size limit). One more thread keeps ``STALLED``
+uploads open that send half a body and stop.
 Answers are counted by status code (0: the connection broke before an answer).
 """
 

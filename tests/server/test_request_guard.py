@@ -151,3 +151,22 @@ def test_stream_refusals_carry_json_bodies(guarded: ServerProcess) -> None:
         response = refused.value.response
         assert response.status_code == status, path
         assert json.loads(response.body)["error"] == "stream_refused"
+
+
+@pytest.mark.slow
+def test_oversized_bodies_beside_a_paced_trial_do_not_stall_its_loop(
+    guarded: ServerProcess,
+) -> None:
+    huge = json.dumps({f"k{i}": i for i in range(714_285)}).encode()
+    with guarded.client() as c:
+        trial_id = c.post("/trials", json={"realtime": True}).json()["id"]
+        statuses = [
+            c.post("/trials", content=huge, headers={"Content-Type": "application/json"})
+            .status_code
+            for _ in range(20)
+        ]
+        time.sleep(1.0)
+        trial = c.post(f"/trials/{trial_id}/abort").json()
+    assert statuses == [413] * 20
+    # Unlimited, one such body took 6-7 s of the server's CPU and stalled a step by 2.3 s.
+    assert trial["summary"]["max_period_error_ms"] < 1000, trial["summary"]
