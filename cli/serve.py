@@ -143,6 +143,8 @@ def serve(
     )
     try:
         server.run(sockets=[sock])
+    except KeyboardInterrupt:
+        pass  # uvicorn re-raises the SIGINT it handled; the shutdown has completed
     finally:
         lock.release()
     if not server.started:
