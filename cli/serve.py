@@ -152,13 +152,18 @@ def serve(
 
 
 def _prepare(settings: ServerSettings) -> tuple[socket.socket, DatabaseLock]:
-    """Bind the port, take the database's lock, check and migrate it; undo all on failure."""
-    from server.db import connect
+    """Bind the port, check the database (read-only), take its lock, migrate it.
+
+    A refused database is left exactly as it was (not even a lock file beside it); every
+    step is undone when a later one fails.
+    """
+    from server.db import check, connect
     from server.db_lock import DatabaseLock
     from server.listen import bind_listener
 
     sock = bind_listener(settings.host, settings.port)
     try:
+        check(settings.db)
         lock = DatabaseLock.acquire(settings.db)
         try:
             connect(settings.db, migrate=True).close()

@@ -18,12 +18,24 @@ from server.errors import DatabaseRefused
 
 APPLICATION_ID = 0x534E5347
 """``PRAGMA application_id`` of every trial log ("SNSG"), set when the file is created."""
-_checked: set[Path] = set()
-"""Files this process has already checked (the check reads the whole file once)."""
+_checked: dict[Path, str] = {}
+"""What this process found when it checked a file (the check reads the whole file)."""
+
+
+def check(path: Path) -> str:
+    """``"new"`` (absent or empty), ``"ours"`` or ``"legacy"``; raise if it must be refused.
+
+    Only reads, through a read-only connection; the verdict is remembered for ``connect``.
+    """
+    resolved = path.resolve()
+    if resolved not in _checked:
+        _checked[resolved] = _existing_kind(path)
+    return _checked[resolved]
 
 
 def _existing_kind(path: Path) -> str:
-    """``"new"`` (absent or empty), ``"ours"`` or ``"legacy"``; raise if it must be refused."""
+    if path.exists() and not path.is_file():
+        raise DatabaseRefused(f"the trial log {path} is not a regular file")
     if not path.exists() or path.stat().st_size == 0:
         return "new"
     try:
@@ -79,21 +91,29 @@ def connect(path: Path | str, *, migrate: bool = False) -> sqlite_utils.Database
     memory = str(path) == ":memory:"
     kind = "new"
     if migrate and not memory:
-        resolved = Path(path).resolve()
-        kind = "ours" if resolved in _checked else _existing_kind(Path(path))
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        kind = check(Path(path))
+        try:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise DatabaseRefused(
+                f"cannot create the folder of the trial log {path}: {exc}"
+            ) from None
     conn = sqlite3.connect(str(path), check_same_thread=False, timeout=10.0)
     conn.execute("PRAGMA busy_timeout = 10000")
     conn.execute("PRAGMA foreign_keys = ON")
     db = sqlite_utils.Database(conn)
     if migrate:
-        if kind != "ours":
-            conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
-        db.enable_wal()
-        conn.execute("PRAGMA synchronous = NORMAL")
-        apply_migrations(db)
+        try:
+            if kind != "ours":
+                conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+            db.enable_wal()
+            conn.execute("PRAGMA synchronous = NORMAL")
+            apply_migrations(db)
+        except sqlite3.Error as exc:
+            conn.close()
+            raise DatabaseRefused(f"cannot use {path} as the trial log: {exc}") from None
         if not memory:
-            _checked.add(Path(path).resolve())
+            _checked[Path(path).resolve()] = "ours"
     else:
         conn.execute("PRAGMA synchronous = NORMAL")
     return db

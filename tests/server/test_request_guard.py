@@ -161,8 +161,9 @@ def test_oversized_bodies_beside_a_paced_trial_do_not_stall_its_loop(
     with guarded.client() as c:
         trial_id = c.post("/trials", json={"realtime": True}).json()["id"]
         statuses = [
-            c.post("/trials", content=huge, headers={"Content-Type": "application/json"})
-            .status_code
+            c.post(
+                "/trials", content=huge, headers={"Content-Type": "application/json"}
+            ).status_code
             for _ in range(20)
         ]
         time.sleep(1.0)

@@ -39,7 +39,7 @@ def test_a_database_that_is_not_ours_is_refused_untouched(tmp_path: Path, schema
     stderr = refused_start("--db", str(db))
     assert str(db) in stderr and "refusing to touch it" in stderr
     assert file_digest(db) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.sqlite", "other.sqlite.lock"]
+    assert [p.name for p in tmp_path.iterdir()] == ["other.sqlite"]
 
 
 def test_new_databases_are_marked_ours(tmp_path: Path) -> None:
@@ -128,3 +128,12 @@ def test_off_loopback_the_3d_view_stays_on_loopback(tmp_path: Path) -> None:
     finally:
         server.stop()
     assert url.startswith("http://127.0.0.1:")
+
+
+def test_a_path_that_cannot_be_a_trial_log_is_named_with_the_cause(tmp_path: Path) -> None:
+    text = tmp_path / "notes.txt"
+    text.write_text("not a database\n" * 100)
+    assert "file is not a database" in refused_start("--db", str(text))
+    assert text.read_text() == "not a database\n" * 100
+    assert "is not a regular file" in refused_start("--db", str(tmp_path))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
