@@ -218,6 +218,7 @@ class HealthOut(BaseModel):
         default_factory=list, description="why the status is degraded (empty when ok)"
     )
     steps_logged: int = Field(description="steps committed since start-up")
+    steps_lost: int = Field(0, description="steps dropped while the log could not be written")
     uptime_s: float
     auth_required: bool
 

@@ -1,9 +1,8 @@
 """The viser 3D view of the rig: bed, gantry bridge, grasper with its jaws, object, target.
 
-viser runs its own server thread; it binds 127.0.0.1 unless the supervisor itself serves
-beyond loopback (then it follows the supervisor's host, and the token gate protects the
-API, not this read-only view). viser silently moves to the next port when the asked one is
-taken, so the real port is read back and published in ``GET /rig``.
+viser runs its own server thread on the host the supervisor gives it: always 127.0.0.1,
+since the view has no access control of its own. viser silently moves to the next port
+when the asked one is taken, so the real port is read back and published in ``GET /rig``.
 Updates come from the control loop's thread and are throttled to ``MAX_RATE_HZ``.
 """
 

@@ -29,6 +29,7 @@ async def health(sup: SupervisorDep) -> HealthOut:
             *(f"rig {kind} is not connected" for kind, up in rigs.items() if not up),
         ],
         steps_logged=sup.writer.rows_written,
+        steps_lost=sup.writer.rows_lost,
         uptime_s=time.monotonic() - sup.started_monotonic,
         auth_required=sup.settings.token is not None,
     )
