@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import socket
+import tomllib
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -123,7 +124,7 @@ def serve(
     try:
         settings = ServerSettings(**{k: v for k, v in given.items() if v is not None})
         sock, lock = _prepare(settings)
-    except (ValidationError, FileNotFoundError, StartupRefused) as exc:
+    except (ValidationError, OSError, tomllib.TOMLDecodeError, StartupRefused) as exc:
         typer.secho(f"grasper serve: {_explain(exc)}", fg=typer.colors.RED, err=True)
         raise typer.Exit(2) from None
     bound_port = sock.getsockname()[1]
@@ -185,4 +186,12 @@ def _explain(exc: Exception) -> str:
             + (f" ({'.'.join(str(p) for p in e['loc'])})" if e["loc"] else "")
             for e in exc.errors()
         )
+    if isinstance(exc, tomllib.TOMLDecodeError):
+        return f"the config file {_config_file()} is not valid TOML: {exc}"
     return str(exc)
+
+
+def _config_file() -> str:
+    from server.settings import CONFIG_ENV, DEFAULT_CONFIG_FILE
+
+    return os.environ.get(CONFIG_ENV) or str(DEFAULT_CONFIG_FILE)

@@ -137,3 +137,10 @@ def test_a_path_that_cannot_be_a_trial_log_is_named_with_the_cause(tmp_path: Pat
     assert text.read_text() == "not a database\n" * 100
     assert "is not a regular file" in refused_start("--db", str(tmp_path))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_a_config_file_that_is_not_toml_is_named(tmp_path: Path) -> None:
+    config = tmp_path / "lab.toml"
+    config.write_text("port = [\n")
+    stderr = refused_start("--config", str(config), "--db", str(tmp_path / "x.sqlite"))
+    assert f"the config file {config} is not valid TOML" in stderr
