@@ -18,7 +18,7 @@ from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 from server import http_errors
-from server.request_guard import RequestGuard, allowed_host_names
+from server.request_guard import WILDCARD_HOSTS, RequestGuard, allowed_host_names
 from server.routers import health, rig, stream, trials
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
@@ -60,6 +60,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         hosts=allowed_host_names(
             settings.host, settings.allowed_hosts, (socket.gethostname(), socket.getfqdn())
         ),
+        any_address=settings.host in WILDCARD_HOSTS,
         max_body=settings.max_body_bytes,
         body_timeout_s=settings.body_timeout_s,
     )

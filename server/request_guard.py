@@ -2,7 +2,9 @@
 
 - **Host** (DNS rebinding): a request or WebSocket whose ``Host`` header is not a name of
   this server is answered 421 before any handler runs. A page on a rebinding domain
-  reaches the loopback port with its own name in ``Host`` and is refused here.
+  reaches the loopback port with its own name in ``Host`` and is refused here. A server
+  bound to all interfaces also accepts any IP address as ``Host``: a browser sends an
+  address only for a page loaded from that address, which rebinding cannot fake.
 - **Body size and time**: bodies above ``max_body_bytes`` answer 413 (at once when
   ``Content-Length`` says so), and a body that has not fully arrived ``body_timeout_s``
   after the request began answers 408, so a stalled upload holds no handler.
@@ -13,6 +15,7 @@
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import time
 from collections.abc import Iterable
 
@@ -40,6 +43,14 @@ def allowed_host_names(bound: str, extra: Iterable[str], machine: Iterable[str])
     return frozenset(names)
 
 
+def is_address(name: str) -> bool:
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return True
+
+
 def _json_type(scope: Scope) -> bool:
     for key, value in scope.get("headers", ()):
         if key == b"content-type":
@@ -50,10 +61,17 @@ def _json_type(scope: Scope) -> bool:
 
 class RequestGuard:
     def __init__(
-        self, app: ASGIApp, *, hosts: frozenset[str], max_body: int, body_timeout_s: float
+        self,
+        app: ASGIApp,
+        *,
+        hosts: frozenset[str],
+        any_address: bool,
+        max_body: int,
+        body_timeout_s: float,
     ) -> None:
         self.app = app
         self.hosts = hosts
+        self.any_address = any_address
         self.max_body = max_body
         self.body_timeout_s = body_timeout_s
 
@@ -63,7 +81,8 @@ class RequestGuard:
             return
         headers = dict(scope.get("headers", ()))
         host = headers.get(b"host", b"").decode("latin-1")
-        if host_name(host) not in self.hosts:
+        name = host_name(host)
+        if name not in self.hosts and not (self.any_address and is_address(name)):
             await self._refuse_host(scope, receive, send, host)
             return
         if scope["type"] == "websocket":

@@ -111,7 +111,7 @@ def test_the_token_can_come_from_a_file(tmp_path: Path) -> None:
     assert "file-token-123" not in " ".join(server.args)
 
 
-def test_off_loopback_the_3d_view_stays_on_loopback(tmp_path: Path) -> None:
+def test_off_loopback_the_3d_view_stays_on_loopback_and_addresses_are_hosts(tmp_path: Path) -> None:
     server = ServerProcess(
         tmp_path / "log.sqlite",
         "--host",
@@ -125,6 +125,9 @@ def test_off_loopback_the_3d_view_stays_on_loopback(tmp_path: Path) -> None:
     try:
         with server.client() as c:
             url = c.get("/rig").json()["viewer_url"]
+            port = server.port
+            assert c.get("/health", headers={"Host": f"192.168.1.20:{port}"}).status_code == 200
+            assert c.get("/health", headers={"Host": f"evil.example:{port}"}).status_code == 421
     finally:
         server.stop()
     assert url.startswith("http://127.0.0.1:")
