@@ -139,12 +139,11 @@ def read_muscle(rows: Sequence[Mapping[str, Any]]) -> MuscleReadings:
         raise DataError(
             f"the sweep holds one pressure ({levels[0]:g} psig): a sweep steps the pressure"
         )
-    grown = np.flatnonzero(means[1:] > means[0])
-    if means[-1] >= means[0] or grown.size:
-        at = levels[grown[0] + 1] if grown.size else levels[-1]
+    slope = np.polyfit(levels, means, 1)[0]
+    if means[-1] >= means[0] or slope >= 0:
         raise DataError(
-            f"the diameters do not decrease: the mean at {at:g} psig is"
-            f" {means[grown[0] + 1] if grown.size else means[-1]:g} mm, not below"
-            f" {means[0]:g} mm at {levels[0]:g} psig (is the diameter column right?)"
+            f"the diameters do not decrease: the mean is {means[0]:g} mm at {levels[0]:g} psig"
+            f" and {means[-1]:g} mm at {levels[-1]:g} psig (trend {slope:+.3g} mm/psi);"
+            " the muscle contracts as the pressure rises (is the diameter column right?)"
         )
     return readings

@@ -15,7 +15,7 @@ import numpy as np
 from scipy import stats
 
 CONDITION_WARNING = 1e6
-"""Condition number of the scaled J^T J above which a fit is reported as ill-conditioned."""
+"""Condition number of J^T J (columns scaled to unit norm) above which a fit is ill-conditioned."""
 CORRELATION_WARNING = 0.99
 
 
@@ -90,12 +90,15 @@ def fit_statistics(
     dof = n - p
     sse = float(residuals @ residuals)
     mse = sse / dof
-    jtj = jacobian.T @ jacobian
-    scale = np.sqrt(np.diag(jtj))
+    # Columns scaled to unit norm before the SVD: a dr^6 column next to a dr column
+    # would otherwise lose the small singular values to rounding.
+    scale = np.linalg.norm(jacobian, axis=0)
     scale[scale == 0] = 1.0
-    scaled = jtj / np.outer(scale, scale)
-    condition = float(np.linalg.cond(scaled))
-    cov = mse * np.linalg.pinv(jtj)
+    _, singular, vt = np.linalg.svd(jacobian / scale, full_matrices=False)
+    condition = float((singular[0] / singular[-1]) ** 2) if singular[-1] > 0 else float("inf")
+    with np.errstate(divide="ignore"):
+        inverse = (vt.T / singular**2) @ vt
+    cov = mse * inverse / np.outer(scale, scale)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(divide="ignore", invalid="ignore"):
         t = estimates / se
