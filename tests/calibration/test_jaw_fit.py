@@ -10,7 +10,7 @@ from scipy.optimize import curve_fit
 from calibration.errors import NotConverged, TooFewPoints
 from calibration.jaw_fit import compare_jaw, fit_jaw
 from calibration.jaw_models import EQ7_START, Eq7
-from calibration.readings import read_jaw
+from calibration.readings import JawReadings, read_jaw
 from devices.calibration import JawCalibration
 from tests.calibration.synthetic import jaw_rows
 
@@ -18,11 +18,13 @@ TRUE = np.array(EQ7_START)
 
 
 @pytest.fixture(scope="module")
-def readings():  # type: ignore[no-untyped-def]
+def readings() -> JawReadings:
     return read_jaw(jaw_rows())
 
 
-def test_fit_recovers_the_generating_coefficients_within_the_reported_cis(readings) -> None:  # type: ignore[no-untyped-def]
+def test_fit_recovers_the_generating_coefficients_within_the_reported_cis(
+    readings: JawReadings,
+) -> None:
     fit = fit_jaw(readings)
     for coef, true in zip(fit.statistics.coefficients, TRUE, strict=True):
         assert coef.ci_low < true < coef.ci_high, coef
@@ -33,11 +35,12 @@ def test_fit_recovers_the_generating_coefficients_within_the_reported_cis(readin
     assert s.r_squared > 0.999
 
 
-def test_estimates_errors_and_r_squared_match_curve_fit(readings) -> None:  # type: ignore[no-untyped-def]
+def test_estimates_errors_and_r_squared_match_curve_fit(readings: JawReadings) -> None:
     fit = fit_jaw(readings)
     p, l_, f = readings.pressure_psig, readings.indentation_mm, readings.force_n
 
-    def eq7(x, c1, c2, c3, c4, c5, c6):  # type: ignore[no-untyped-def]
+    def eq7(x: tuple[np.ndarray, np.ndarray], *c: float) -> np.ndarray:
+        c1, c2, c3, c4, c5, c6 = c
         pp, ll = x
         return (c1 + c2 * pp**c3) * (c4 ** (2 * pp) * ll**2 + c5**pp * ll + c6)
 
@@ -62,7 +65,7 @@ def test_estimates_errors_and_r_squared_match_curve_fit(readings) -> None:  # ty
     np.testing.assert_allclose(corr, expected, atol=2e-3)
 
 
-def test_strongly_correlated_coefficients_are_reported(readings) -> None:  # type: ignore[no-untyped-def]
+def test_strongly_correlated_coefficients_are_reported(readings: JawReadings) -> None:
     s = fit_jaw(readings).statistics
     assert any("correlated" in w for w in s.warnings)
     corr = np.array(s.correlation)
@@ -70,7 +73,7 @@ def test_strongly_correlated_coefficients_are_reported(readings) -> None:  # typ
     np.testing.assert_allclose(corr, corr.T)
 
 
-def test_stiffness_is_the_derivative_of_the_fitted_force(readings) -> None:  # type: ignore[no-untyped-def]
+def test_stiffness_is_the_derivative_of_the_fitted_force(readings: JawReadings) -> None:
     fit = fit_jaw(readings)
     p = np.array([0.0, 0.5, 1.0, 2.5])
     l_ = np.array([1.0, 3.0, 3.0, 4.0])
@@ -81,23 +84,23 @@ def test_stiffness_is_the_derivative_of_the_fitted_force(readings) -> None:  # t
     np.testing.assert_allclose(paper, [0.592, 0.291], atol=1e-3)  # corrected Eq. 8
 
 
-def test_the_fit_becomes_the_simulations_jaw_model(readings) -> None:  # type: ignore[no-untyped-def]
+def test_the_fit_becomes_the_simulations_jaw_model(readings: JawReadings) -> None:
     fit = fit_jaw(readings)
     cal = fit.calibration("jaw-1")
     assert isinstance(cal, JawCalibration) and cal.profile_id == "jaw-1"
     assert cal.force(1.0, 3.0) == pytest.approx(float(fit.predict(np.array(1.0), np.array(3.0))))
 
 
-def test_comparison_ranks_eq7_first_on_eq7_data(readings) -> None:  # type: ignore[no-untyped-def]
+def test_comparison_ranks_eq7_first_on_eq7_data(readings: JawReadings) -> None:
     table = compare_jaw(readings)
-    assert [r["model"] for r in table][0] == "eq7"
+    assert table[0]["model"] == "eq7"
     assert {r["model"] for r in table} == {"eq7", "poly22", "poly33"}
     for row in table:
         assert {"rmse", "adj_r_squared", "aic", "delta_aic", "parameters"} <= row.keys()
     assert table[0]["delta_aic"] == 0 and all(r["delta_aic"] > 0 for r in table[1:])
 
 
-def test_polynomial_surface_equals_ordinary_least_squares(readings) -> None:  # type: ignore[no-untyped-def]
+def test_polynomial_surface_equals_ordinary_least_squares(readings: JawReadings) -> None:
     fit = fit_jaw(readings, "poly22")
     p, l_, f = readings.pressure_psig, readings.indentation_mm, readings.force_n
     design = np.column_stack([np.ones_like(p), p, l_, p**2, p * l_, l_**2])
@@ -105,7 +108,7 @@ def test_polynomial_surface_equals_ordinary_least_squares(readings) -> None:  # 
     np.testing.assert_allclose(fit.estimates, expected, rtol=1e-8, atol=1e-10)
 
 
-def test_a_fit_that_runs_out_of_evaluations_is_refused(readings) -> None:  # type: ignore[no-untyped-def]
+def test_a_fit_that_runs_out_of_evaluations_is_refused(readings: JawReadings) -> None:
     with pytest.raises(NotConverged, match="did not converge after"):
         fit_jaw(readings, max_evaluations=2)
 

@@ -44,10 +44,10 @@ def test_statistics_match_curve_fit_on_the_step_means() -> None:
     levels, means, _ = readings.steps()
     dr = (means[0] - means) / 2
 
-    def eq9(x, c1, c2, c3, c4, c5, c6):  # type: ignore[no-untyped-def]
-        return c1 * x + c2 * x**2 + c3 * x**3 + c4 * x**4 + c5 * x**5 + c6 * x**6
+    def eq9(x: np.ndarray, *c: float) -> np.ndarray:
+        return np.asarray(np.polyval([*c[::-1], 0.0], x))
 
-    popt, pcov = curve_fit(eq9, dr, levels, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    popt, pcov = curve_fit(eq9, dr, levels, p0=np.zeros(6), xtol=1e-15, ftol=1e-15, gtol=1e-15)
     s = fit.statistics
     # The dr^k basis is ill-conditioned: curve_fit's iterative solver stops ~1e-4 short.
     np.testing.assert_allclose(s.estimates, popt, rtol=1e-3)

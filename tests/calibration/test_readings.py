@@ -75,9 +75,9 @@ def test_headers_that_cannot_be_mapped_are_refused(header: str, message: str) ->
 
 
 def _jaw(**change: object) -> list[dict[str, object]]:
+    """The paper's protocol with row 5 changed."""
     rows: list[dict[str, object]] = [dict(r) for r in jaw_rows(repeats=1)]
-    row = int(change.pop("row", 5))  # type: ignore[call-overload]
-    rows[row - 1].update(change)
+    rows[4].update(change)
     return rows
 
 
@@ -112,7 +112,9 @@ def _jaw(**change: object) -> list[dict[str, object]]:
         "missing_column",
     ],
 )
-def test_bad_jaw_data_are_refused_naming_the_problem(rows: list, message: str) -> None:  # type: ignore[type-arg]
+def test_bad_jaw_data_are_refused_naming_the_problem(
+    rows: list[dict[str, object]], message: str
+) -> None:
     with pytest.raises(DataError, match=message):
         read_jaw(rows)
 
