@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.optimize import curve_fit
 
 from calibration.errors import TooFewPoints
@@ -47,10 +48,11 @@ def test_statistics_match_curve_fit_on_the_step_means() -> None:
     def eq9(x: np.ndarray, *c: float) -> np.ndarray:
         return np.asarray(np.polyval([*c[::-1], 0.0], x))
 
-    popt, pcov = curve_fit(eq9, dr, levels, p0=np.zeros(6), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    design = np.column_stack([dr**k for k in range(1, 7)])
+    exact, *_ = scipy.linalg.lstsq(design, levels, lapack_driver="gelsy")
+    popt, pcov = curve_fit(eq9, dr, levels, p0=exact)
     s = fit.statistics
-    # The dr^k basis is ill-conditioned: curve_fit's iterative solver stops ~1e-4 short.
-    np.testing.assert_allclose(s.estimates, popt, rtol=1e-3)
+    np.testing.assert_allclose(s.estimates, exact, rtol=1e-6)
     np.testing.assert_allclose(
         [c.std_error for c in s.coefficients], np.sqrt(np.diag(pcov)), rtol=1e-3
     )
