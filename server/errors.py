@@ -6,7 +6,9 @@
     ├── TrialNotFound      404  no trial with that id
     ├── RigBusy            409  the rig runs another trial (its id is in the body)
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
-    └── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── ProfileNotFound    404  no calibration profile with that id
+    └── InvalidCalibration 422  calibration data or a fit that cannot become a profile
 
 Device failures during a trial are ``devices.errors.DeviceError``; they end the trial as
 ``failed`` with the error as its reason rather than surfacing as HTTP errors.
@@ -52,3 +54,15 @@ class InvalidTrial(ServerError):
         super().__init__(f"{field}: {reason}", field=field, reason=reason)
         self.field = field
         self.reason = reason
+
+
+class ProfileNotFound(ServerError):
+    status_code = 404
+    code = "profile_not_found"
+
+
+class InvalidCalibration(ServerError):
+    """Bad calibration data or a failed fit; ``problem`` is the calibration error's tag."""
+
+    status_code = 422
+    code = "invalid_calibration"
