@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import sqlite3
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +31,14 @@ class ActiveCalibrations:
 
     jaw: JawCalibration
     muscle: MuscleCalibration
+
+
+CalibrationSource = Callable[[], ActiveCalibrations]
+"""Where a rig provider gets the models of the trial it is about to start."""
+
+
+def paper_calibrations() -> ActiveCalibrations:
+    return ActiveCalibrations(JawCalibration(), MuscleCalibration())
 
 
 def _profile(row: sqlite3.Row, active: set[str], *, full: bool) -> dict[str, Any]:

@@ -15,12 +15,14 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from typing import Protocol
 
 from devices.hardware_rig import HardwareRig, HardwareRigSettings
 from devices.marlin.virtual import VirtualMarlinSettings
 from devices.rig import Rig, RigDescription
 from devices.virtual_hardware import VirtualHardware
+from server.calibration_store import CalibrationSource, CalibrationStore, paper_calibrations
 from server.settings import ServerSettings
 from sim.rig import SimRig
 from sim.task import TaskSpec
@@ -94,11 +96,13 @@ class SimProvider(_PerTrialProvider):
 
     kind = "sim"
 
-    def __init__(self) -> None:
+    def __init__(self, calibrations: CalibrationSource = paper_calibrations) -> None:
         super().__init__(SimRig(TaskSpec()).description)
+        self._calibrations = calibrations
 
     async def acquire(self, task: TaskSpec) -> Rig:
-        rig = SimRig(task)
+        active = self._calibrations()
+        rig = SimRig(task, jaw=active.jaw, muscle=active.muscle)
         await rig.connect()
         self._current = rig
         return rig
@@ -118,8 +122,13 @@ class VirtualProvider(_PerTrialProvider):
 
     kind = "virtual"
 
-    def __init__(self, settings: HardwareRigSettings | None = None) -> None:
+    def __init__(
+        self,
+        settings: HardwareRigSettings | None = None,
+        calibrations: CalibrationSource = paper_calibrations,
+    ) -> None:
         self.settings = settings or HardwareRigSettings()
+        self._calibrations = calibrations
         s = self.settings
         super().__init__(
             RigDescription(
@@ -136,7 +145,9 @@ class VirtualProvider(_PerTrialProvider):
         self._world: SimWorld | None = None
 
     async def acquire(self, task: TaskSpec) -> Rig:
-        self._world = SimWorld(task, self.settings.frame)
+        muscle = self._calibrations().muscle
+        settings = replace(self.settings, calibration=muscle)
+        self._world = SimWorld(task, self.settings.frame, muscle=muscle)
         start_mm = self.settings.frame.to_mm(task.start_position)
         # The virtual board homes to the task's start, so the homing rig begins there.
         board = VirtualMarlinSettings(start_mm=start_mm, home_mm=start_mm, seed=task.seed)
@@ -144,7 +155,7 @@ class VirtualProvider(_PerTrialProvider):
         ports = hardware.start()
         self._hardware = hardware
         rig = HardwareRig.from_ports(
-            ports.gantry, ports.regulator, kind="virtual", settings=self.settings
+            ports.gantry, ports.regulator, kind="virtual", settings=settings
         )
         self._current = rig
         try:
@@ -179,8 +190,17 @@ class HardwareProvider:
     kind = "hardware"
     persistent = True
 
-    def __init__(self, gantry_port: str, regulator_port: str) -> None:
-        self.rig = HardwareRig.from_ports(gantry_port, regulator_port, kind="hardware")
+    def __init__(
+        self,
+        gantry_port: str,
+        regulator_port: str,
+        calibrations: CalibrationSource = paper_calibrations,
+    ) -> None:
+        settings = HardwareRigSettings(calibration=calibrations().muscle)
+        self.rig = HardwareRig.from_ports(
+            gantry_port, regulator_port, kind="hardware", settings=settings
+        )
+        self._calibrations = calibrations
         self._needs_reconnect = False
 
     @property
@@ -202,6 +222,9 @@ class HardwareProvider:
         if self._needs_reconnect or not self.rig.connected:
             await self.rig.connect()
             self._needs_reconnect = False
+        muscle = self._calibrations().muscle  # the active profile, between trials only
+        self.rig.settings = replace(self.rig.settings, calibration=muscle)
+        self.rig.regulator.calibration = muscle
         return self.rig
 
     async def release(self, rig: Rig, *, clean: bool) -> None:
@@ -217,11 +240,12 @@ class HardwareProvider:
 
 
 def build_provider(kind: str, settings: ServerSettings) -> RigProvider:
+    active = CalibrationStore(settings.db).active_calibrations
     if kind == "sim":
-        return SimProvider()
+        return SimProvider(active)
     if kind == "virtual":
-        return VirtualProvider()
+        return VirtualProvider(calibrations=active)
     if kind == "hardware":
         assert settings.gantry_port and settings.regulator_port  # checked by the settings
-        return HardwareProvider(settings.gantry_port, settings.regulator_port)
+        return HardwareProvider(settings.gantry_port, settings.regulator_port, active)
     raise ValueError(f"unknown rig kind {kind!r}")

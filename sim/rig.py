@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from devices.calibration import JawCalibration, MuscleCalibration
 from devices.errors import NotConnected, SafetyLimitExceeded
 from devices.rig import (
     DEFAULT_WORKSPACE,
@@ -36,10 +37,18 @@ from sim.task import TaskSpec
 class SimRig:
     """A simulated rig for one task (one PyBullet client of its own)."""
 
-    def __init__(self, task: TaskSpec | None = None, *, gui: bool = False) -> None:
+    def __init__(
+        self,
+        task: TaskSpec | None = None,
+        *,
+        gui: bool = False,
+        jaw: JawCalibration | None = None,
+        muscle: MuscleCalibration | None = None,
+    ) -> None:
         self.task = task or TaskSpec()
         self.task.validate()
         self.gui = gui
+        self._calibrations = (jaw, muscle)
         self._scene: GrasperScene | None = None
         self._t0 = 0.0
         self._noise = np.random.default_rng([self.task.seed, 1])
@@ -76,7 +85,8 @@ class SimRig:
     async def connect(self) -> None:
         if self._scene is not None:
             return
-        self._scene = GrasperScene(self.task, gui=self.gui)
+        jaw, muscle = self._calibrations
+        self._scene = GrasperScene(self.task, gui=self.gui, jaw=jaw, muscle=muscle)
         self._scene.prepare_jaws()
         self._t0 = self._scene.time
         self._snapshot()
