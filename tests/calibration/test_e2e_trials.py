@@ -69,7 +69,7 @@ def test_an_activated_jaw_profile_changes_the_next_trials_forces(server: ServerP
 def test_a_running_trial_keeps_the_profiles_it_started_with(server: ServerProcess) -> None:
     with server.client() as c:
         assert c.post("/calibrations/paper-eq7/activate").status_code == 200
-        reference, reference_steps = _run(server, c)
+        _, reference_steps = _run(server, c)
         running = c.post("/trials", json={"realtime": True, "seed": SEED}).json()
         with connect(f"{server.ws_url}/trials/{running['id']}/stream", open_timeout=10) as ws:
             ws.recv(timeout=30)  # the header: the rig is acquired and the config recorded
