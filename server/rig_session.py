@@ -181,9 +181,12 @@ class RigSession:
             log.error("e-stop of rig %s failed: %s", self.kind, failure)
         if active is not None:
             await asyncio.wrap_future(active.done)
+        # Jobs that are not trials (calibration sweeps) have negative ids: no trial row.
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
+        ids = [i for i in ids if i > 0]
         detail = reason if failure is None else f"{reason}; making the rig safe failed: {failure}"
-        self.store.record_event(self.kind, "estop", active.trial_id if active else None, detail)
+        trial = active.trial_id if active and active.trial_id > 0 else None
+        self.store.record_event(self.kind, "estop", trial, detail)
         return sorted(ids), failure
 
     async def close(self, reason: str) -> None:
