@@ -185,8 +185,8 @@ class RigSession:
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
         ids = [i for i in ids if i > 0]
         detail = reason if failure is None else f"{reason}; making the rig safe failed: {failure}"
-        trial = active.trial_id if active and active.trial_id > 0 else None
-        self.store.record_event(self.kind, "estop", trial, detail)
+        trial_id = active.trial_id if active and active.trial_id > 0 else None
+        self.store.record_event(self.kind, "estop", trial_id, detail)
         return sorted(ids), failure
 
     async def close(self, reason: str) -> None:
