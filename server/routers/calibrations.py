@@ -15,8 +15,10 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Query, Request
 from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import Response
 
 from calibration.errors import CalibrationError
+from calibration.figures import FIGURES, figure_svg
 from calibration.profiles import analyse
 from calibration.tables import parse_csv, parse_json_rows
 from server.calibration_store import CalibrationStore
@@ -109,9 +111,17 @@ async def _analyse(kind: str, request: Request) -> tuple[dict[str, Any], str | N
     responses=ERRORS,
     summary="Fit measurements without storing them",
 )
-async def preview(kind: Kind, request: Request) -> dict[str, Any]:
+async def preview(
+    kind: Kind,
+    request: Request,
+    figures: Annotated[bool, Query(description="include the SVG figures")] = False,
+) -> dict[str, Any]:
     """What was read, the fit with its statistics, the model comparison and the plot data."""
     draft, _ = await _analyse(kind, request)
+    if figures:
+        draft["figures"] = await run_in_threadpool(
+            lambda: {name: figure_svg(draft, name) for name in FIGURES[kind]}
+        )
     return draft
 
 
@@ -150,6 +160,21 @@ def active(store: StoreDep) -> dict[str, dict[str, Any]]:
 @router.get("/{profile_id}", responses=NOT_FOUND, summary="One profile with data and statistics")
 def get_profile(profile_id: ProfileId, store: StoreDep) -> dict[str, Any]:
     return store.get(profile_id)
+
+
+@router.get(
+    "/{profile_id}/figures/{name}.svg",
+    responses={**NOT_FOUND, 200: {"content": {"image/svg+xml": {}}}},
+    response_class=Response,
+    summary="A figure of a profile: fit, residuals, stiffness (jaw)",
+)
+def figure(profile_id: ProfileId, name: str, store: StoreDep) -> Response:
+    profile = store.get(profile_id)
+    try:
+        svg = figure_svg(profile, name)
+    except CalibrationError as exc:
+        raise InvalidCalibration(exc.message, problem=exc.problem) from None
+    return Response(svg, media_type="image/svg+xml")
 
 
 @router.post(

@@ -53,12 +53,22 @@ def test_a_jaw_csv_becomes_a_profile(client: httpx.Client) -> None:
     assert len(profile["data"]) == len(jaw_rows())
     again = client.get(f"/calibrations/{profile['id']}").json()
     assert again["fit"] == profile["fit"]
+    for name in ("fit", "residuals", "stiffness"):
+        svg = client.get(f"/calibrations/{profile['id']}/figures/{name}.svg")
+        assert svg.status_code == 200 and svg.headers["content-type"] == "image/svg+xml"
+        assert svg.text.lstrip().startswith("<?xml") and "<svg" in svg.text
+    assert "no figure 'bode'" in client.get(f"/calibrations/{profile['id']}/figures/bode.svg").text
+    paper = client.get("/calibrations/paper-eq7/figures/fit.svg")
+    assert paper.status_code == 422 and "holds no measurements" in paper.json()["message"]
 
 
 def test_json_rows_and_the_preview(client: httpx.Client) -> None:
     before = client.get("/calibrations").json()
-    preview = client.post("/calibrations/muscle/preview", json=muscle_rows(noise_mm=0.3))
+    preview = client.post(
+        "/calibrations/muscle/preview?figures=true", json=muscle_rows(noise_mm=0.3)
+    )
     assert preview.status_code == 200, preview.text
+    assert set(preview.json()["figures"]) == {"fit", "residuals"}
     assert preview.json()["statistics"]["valid_range_mm"][1] > 17
     assert client.get("/calibrations").json() == before  # nothing stored
     created = client.post(
