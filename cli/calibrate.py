@@ -145,30 +145,28 @@ ActivateOption = Annotated[
 ]
 
 
-@app.command()
-def jaw(
-    data: DataOption,
-    as_json: JsonOption = False,
-    save: SaveOption = False,
-    activate: ActivateOption = False,
-    note: NoteOption = "",
-    db: DbOption = None,
-) -> None:
-    """Fit Eq. 7 to jaw indentation data (pressure_psig, indentation_mm, force_n[, repeat])."""
-    _fit("jaw", data, as_json, save, activate, note, db)
+def _fit_command(kind: str, summary: str) -> None:
+    def command(
+        data: DataOption,
+        as_json: JsonOption = False,
+        save: SaveOption = False,
+        activate: ActivateOption = False,
+        note: NoteOption = "",
+        db: DbOption = None,
+    ) -> None:
+        _fit(kind, data, as_json, save, activate, note, db)
+
+    command.__doc__ = summary
+    app.command(kind)(command)
 
 
-@app.command()
-def muscle(
-    data: DataOption,
-    as_json: JsonOption = False,
-    save: SaveOption = False,
-    activate: ActivateOption = False,
-    note: NoteOption = "",
-    db: DbOption = None,
-) -> None:
-    """Fit Eq. 9 to a muscle sweep (pressure_psig, diameter_mm; readings per step averaged)."""
-    _fit("muscle", data, as_json, save, activate, note, db)
+_fit_command(
+    "jaw", "Fit Eq. 7 to jaw indentation data (pressure_psig, indentation_mm, force_n[, repeat])."
+)
+_fit_command(
+    "muscle",
+    "Fit Eq. 9 to a muscle sweep (pressure_psig, diameter_mm; readings per step averaged).",
+)
 
 
 @app.command("list")

@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from calibration.profiles import KINDS, jaw_calibration, muscle_calibration
 from devices.calibration import JawCalibration, MuscleCalibration
@@ -22,6 +22,7 @@ from server import db as dbmod
 from server.errors import InvalidCalibration, ProfileNotFound
 from server.trial_store import utc_now
 
+T = TypeVar("T")
 SUMMARY_STATISTICS = ("rmse", "r_squared", "adj_r_squared", "valid_range_mm", "top_pressure_psig")
 
 
@@ -60,24 +61,25 @@ def _profile(row: sqlite3.Row, active: set[str], *, full: bool) -> dict[str, Any
     return profile
 
 
-def jaw_model(fit: Mapping[str, Any], profile_id: str) -> JawCalibration:
-    """The jaw model of a stored fit; ``InvalidCalibration`` if it cannot be one."""
+def _model(
+    build: Callable[[Mapping[str, Any], str], T], kind: str, fit: Mapping[str, Any], profile_id: str
+) -> T:
     try:
-        return jaw_calibration(fit, profile_id)
+        return build(fit, profile_id)
     except (KeyError, TypeError, ValueError) as exc:
         raise InvalidCalibration(
-            f"profile {profile_id!r} is not a usable jaw model: {exc}"
+            f"profile {profile_id!r} is not a usable {kind} model: {exc}"
         ) from None
+
+
+def jaw_model(fit: Mapping[str, Any], profile_id: str) -> JawCalibration:
+    """The jaw model of a stored fit; ``InvalidCalibration`` if it cannot be one."""
+    return _model(jaw_calibration, "jaw", fit, profile_id)
 
 
 def muscle_model(fit: Mapping[str, Any], profile_id: str) -> MuscleCalibration:
     """The muscle model of a stored fit; ``InvalidCalibration`` if it cannot be one."""
-    try:
-        return muscle_calibration(fit, profile_id)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InvalidCalibration(
-            f"profile {profile_id!r} is not a usable muscle model: {exc}"
-        ) from None
+    return _model(muscle_calibration, "muscle", fit, profile_id)
 
 
 def check_model(kind: str, fit: Mapping[str, Any], profile_id: str) -> None:

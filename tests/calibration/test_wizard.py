@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -12,21 +11,8 @@ import pytest
 from harness.server_process import ServerProcess, follow
 from tests.calibration.synthetic import jaw_csv, jaw_rows
 from tests.calibration.test_e2e_trials import STIFF, _contraction_at_grip
-from tests.frontend.test_dashboard import CHROMIUM, CHROMIUM_ARGS
 
 pytestmark = pytest.mark.slow
-
-
-@pytest.fixture
-def page(tmp_path: Path) -> Iterator[Any]:
-    if not CHROMIUM.exists():
-        pytest.fail("Debian's chromium is missing: run `make system-deps`")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        yield browser.new_page(viewport={"width": 1400, "height": 1000})
-        browser.close()
 
 
 def _trial(server: ServerProcess) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -49,17 +35,22 @@ def test_upload_fit_activate_then_a_trial_uses_it(page: Any, tmp_path: Path) -> 
 
         page.fill("#data-table tbody tr:first-child input[data-col=pressure_psig]", "1")
         page.click("#fit")  # typed data: refused, naming what is missing
-        expect(page.locator("#data-error")).to_contain_text("missing column(s) indentation, force")
+        expect(page.locator("#data-error")).to_contain_text(
+            "missing column(s) indentation, force", timeout=30_000
+        )
         for row in (1, 2, 3):
             cells = f"#data-table tbody tr:nth-child({row})"
             page.fill(f"{cells} input[data-col=pressure_psig]", "1")
             page.fill(f"{cells} input[data-col=indentation_mm]", str(row))
             page.fill(f"{cells} input[data-col=force_n]", str(2 * row))
         page.click("#fit")
-        expect(page.locator("#data-error")).to_contain_text("1 pressure(s) (1 psig)")
+        expect(page.locator("#data-error")).to_contain_text(
+            "1 pressure(s) (1 psig)", timeout=30_000
+        )
 
         page.set_input_files("#file", str(data))
-        expect(page.locator("#preview")).to_contain_text("Read 396 rows")
+        # The fit and its figures take a few seconds on a loaded machine.
+        expect(page.locator("#preview")).to_contain_text("Read 396 rows", timeout=60_000)
         expect(page.locator("#coefficients tr")).to_have_count(7)
         expect(page.locator("#comparison tr")).to_have_count(4)
         expect(page.locator("#figures figure svg")).to_have_count(3)
@@ -68,7 +59,9 @@ def test_upload_fit_activate_then_a_trial_uses_it(page: Any, tmp_path: Path) -> 
 
         page.fill("#note", "stiff jaws")
         page.click("#save-activate")
-        expect(page.locator("#save-result")).to_contain_text("Stored as profile jaw-1 (active")
+        expect(page.locator("#save-result")).to_contain_text(
+            "Stored as profile jaw-1 (active", timeout=30_000
+        )
         expect(page.locator("#active-profiles [data-kind=jaw]")).to_have_text("jaw: jaw-1")
         expect(page.locator("#profiles tr.active[data-id=jaw-1]")).to_have_count(1)
 
@@ -104,6 +97,6 @@ def test_a_muscle_sweep_from_the_wizard(page: Any, tmp_path: Path) -> None:
         expect(page.locator("#sweep-status")).to_contain_text("finished", timeout=20_000)
         expect(page.locator("#sweep-status")).to_contain_text("stored as muscle-1")
         expect(page.locator("#profiles tr[data-id=muscle-1]")).to_have_count(1)
-        expect(page.locator("#figures figure img")).to_have_count(2)
+        expect(page.locator("#figures figure img")).to_have_count(2, timeout=30_000)
     finally:
         server.stop()
