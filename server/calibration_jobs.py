@@ -17,7 +17,6 @@ top pressure cannot be commanded and are left out of the plan (the state says so
 from __future__ import annotations
 
 import asyncio
-import itertools
 import threading
 import time
 from collections.abc import Awaitable, Callable
@@ -37,7 +36,6 @@ from sim.geometry import DEFAULT_GEOMETRY
 from sim.task import TaskSpec
 
 Source = Literal["rig", "operator"]
-FINAL = ("finished", "aborted", "failed")
 TOP_TOLERANCE_PSIG = 1e-6
 
 
@@ -257,28 +255,3 @@ class MuscleSweep:
         if ctx.abort_event.is_set():
             outcome = ctx.abort_outcome
             raise SweepAborted(outcome[1] if outcome else "aborted")
-
-
-class SweepRegistry:
-    """The sweeps of this server process, by id (their readings end up in a profile)."""
-
-    def __init__(self) -> None:
-        self._sweeps: dict[int, MuscleSweep] = {}
-        self._ids = itertools.count(1)
-        self._lock = threading.Lock()
-
-    def new(
-        self, rig: str, plan: SweepPlan, store: CalibrationStore, source: CalibrationSource
-    ) -> MuscleSweep:
-        with self._lock:
-            sweep = MuscleSweep(next(self._ids), rig, plan, store, source)
-            self._sweeps[sweep.sweep_id] = sweep
-        return sweep
-
-    def get(self, sweep_id: int) -> MuscleSweep | None:
-        return self._sweeps.get(sweep_id)
-
-    @staticmethod
-    def job_id(sweep: MuscleSweep) -> int:
-        """The sweep's id in its rig session: negative, so never a trial's."""
-        return -sweep.sweep_id

@@ -8,7 +8,7 @@
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
     ├── InvalidTrial       422  a request that validates as JSON but not as a task
     ├── ProfileNotFound    404  no calibration profile with that id
-    ├── SweepNotFound      404  no muscle sweep with that id
+    ├── RunNotFound        404  no calibration run (sweep, jaw run) with that id
     └── InvalidCalibration 422  calibration data or a fit that cannot become a profile
 
 Device failures during a trial are ``devices.errors.DeviceError``; they end the trial as
@@ -62,9 +62,9 @@ class ProfileNotFound(ServerError):
     code = "profile_not_found"
 
 
-class SweepNotFound(ServerError):
+class RunNotFound(ServerError):
     status_code = 404
-    code = "sweep_not_found"
+    code = "run_not_found"
 
 
 class InvalidCalibration(ServerError):

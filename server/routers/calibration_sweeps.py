@@ -11,17 +11,17 @@ from __future__ import annotations
 
 import asyncio
 import json
-import threading
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Path, Request, WebSocket, WebSocketDisconnect
 from pydantic import BaseModel, Field, model_validator
 
 from server.auth import websocket_access
-from server.calibration_jobs import FINAL, MuscleSweep, SweepPlan, SweepRegistry
+from server.calibration_jobs import MuscleSweep, SweepPlan
+from server.calibration_runs import FINAL, CalibrationRuns, runs_of
 from server.calibration_store import CalibrationStore
 from server.deps import MUTATION, SupervisorDep
-from server.errors import InvalidCalibration, SweepNotFound
+from server.errors import InvalidCalibration, RunNotFound
 from server.models import ErrorOut
 
 router = APIRouter(tags=["calibrations"])
@@ -29,7 +29,6 @@ SweepId = Annotated[int, Path(ge=1, le=2**31, description="sweep id")]
 SIM_SETTLE_S = 2.0
 RIG_SETTLE_S = 20.0
 STREAM_POLL_S = 0.1
-_registry_lock = threading.Lock()
 NOT_FOUND: dict[int | str, dict[str, Any]] = {
     404: {"model": ErrorOut, "description": "no such sweep"}
 }
@@ -67,18 +66,10 @@ class Redo(BaseModel):
     step: int = Field(ge=0)
 
 
-def _registry(app_state: Any) -> SweepRegistry:
-    with _registry_lock:
-        registry = getattr(app_state, "calibration_sweeps", None)
-        if registry is None:
-            registry = app_state.calibration_sweeps = SweepRegistry()
-        return registry
-
-
 def _sweep(request: Request, sweep_id: int) -> MuscleSweep:
-    sweep = _registry(request.app.state).get(sweep_id)
+    sweep = runs_of(request.app.state).get(sweep_id, MuscleSweep)
     if sweep is None:
-        raise SweepNotFound(f"no muscle sweep with id {sweep_id}", sweep_id=sweep_id)
+        raise RunNotFound(f"no muscle sweep with id {sweep_id}", sweep_id=sweep_id)
     return sweep
 
 
@@ -94,8 +85,10 @@ def start(body: SweepRequest, request: Request, sup: SupervisorDep) -> dict[str,
     plan = SweepPlan(settle_s=default_settle if body.settle_s is None else body.settle_s, **fields)
     store = CalibrationStore(request.app.state.settings.db)
     session.admit(queue=False)
-    sweep = _registry(request.app.state).new(body.rig, plan, store, store.active_calibrations)
-    session.enqueue(SweepRegistry.job_id(sweep), sweep)
+    sweep = runs_of(request.app.state).add(
+        lambda run_id: MuscleSweep(run_id, body.rig, plan, store, store.active_calibrations)
+    )
+    session.enqueue(CalibrationRuns.job_id(sweep.sweep_id), sweep)
     return sweep.state()
 
 
@@ -142,27 +135,28 @@ def redo(sweep_id: SweepId, body: Redo, request: Request) -> dict[str, Any]:
 async def abort(sweep_id: SweepId, request: Request, sup: SupervisorDep) -> dict[str, Any]:
     """End the sweep now and vent the muscle; nothing is stored."""
     sweep = _sweep(request, sweep_id)
-    done = sup.session(sweep.rig).abort(SweepRegistry.job_id(sweep), "aborted on request")
+    done = sup.session(sweep.rig).abort(
+        CalibrationRuns.job_id(sweep.sweep_id), "aborted on request"
+    )
     if done is not None:
         await asyncio.wait_for(asyncio.wrap_future(done), 15.0)
     return sweep.state()
 
 
-@router.websocket("/{sweep_id}/stream")
-async def stream(websocket: WebSocket, sweep_id: int) -> None:
-    """One ``{"type": "sweep", "sweep": state}`` message per change, until the sweep ends."""
+async def stream_run(websocket: WebSocket, run: Any) -> None:
+    """One ``{"type": kind, kind: state}`` message per change of a run, until it ends."""
     allowed, subprotocol = websocket_access(websocket)
-    sweep = _registry(websocket.app.state).get(sweep_id)
-    if not allowed or sweep is None:
-        await websocket.close(1008, "unauthorised" if not allowed else "no such sweep")
+    if not allowed or run is None:
+        await websocket.close(1008, "unauthorised" if not allowed else "no such run")
         return
     await websocket.accept(subprotocol=subprotocol)
+    kind = "sweep" if isinstance(run, MuscleSweep) else "run"
     sent = -1
     try:
         while True:
-            current = sweep.state()
+            current = run.state()
             if current["version"] != sent:
-                await websocket.send_text(json.dumps({"type": "sweep", "sweep": current}))
+                await websocket.send_text(json.dumps({"type": kind, kind: current}))
                 sent = current["version"]
             if current["status"] in FINAL:
                 await websocket.close(1000)
@@ -170,3 +164,9 @@ async def stream(websocket: WebSocket, sweep_id: int) -> None:
             await asyncio.sleep(STREAM_POLL_S)
     except WebSocketDisconnect:
         return
+
+
+@router.websocket("/{sweep_id}/stream")
+async def stream(websocket: WebSocket, sweep_id: int) -> None:
+    """One ``{"type": "sweep", "sweep": state}`` message per change, until the sweep ends."""
+    await stream_run(websocket, runs_of(websocket.app.state).get(sweep_id, MuscleSweep))

@@ -25,10 +25,11 @@ from server.calibration_store import CalibrationStore
 from server.deps import MUTATION
 from server.errors import InvalidCalibration
 from server.models import ErrorOut
-from server.routers import calibration_sweeps
+from server.routers import calibration_sweeps, jaw_runs
 
 router = APIRouter(prefix="/calibrations", tags=["calibrations"])
 router.include_router(calibration_sweeps.router, prefix="/muscle/sweeps")
+router.include_router(jaw_runs.router, prefix="/jaw/runs")
 Kind = Literal["jaw", "muscle"]
 ProfileId = Annotated[str, Path(min_length=1, max_length=64, description="profile id")]
 MAX_BODY_BYTES = 5_000_000
