@@ -233,9 +233,7 @@ async function startSweep() {
     $("operator-inputs").dataset.step = "";
     renderSweep(s);
     if (sweepSocket) sweepSocket.close(1000);
-    const proto = location.protocol === "https:" ? "wss" : "ws";
-    sweepSocket = new WebSocket(`${proto}://${location.host}/calibrations/muscle/sweeps/${s.id}/stream`, token() ? ["bearer", token()] : []);
-    sweepSocket.onmessage = (event) => renderSweep(JSON.parse(event.data).sweep);
+    sweepSocket = follow(`/calibrations/muscle/sweeps/${s.id}`, renderSweep);
   } catch (err) {
     $("sweep-error").textContent = err.message;
   }
@@ -251,12 +249,49 @@ async function sweepCommand(action, payload) {
   }
 }
 
+// ------------------------------------------------------------------ the simulated jaw run
+
+function follow(path, onState) {
+  const proto = location.protocol === "https:" ? "wss" : "ws";
+  const socket = new WebSocket(`${proto}://${location.host}${path}/stream`, token() ? ["bearer", token()] : []);
+  socket.onmessage = (event) => { const msg = JSON.parse(event.data); onState(msg[msg.type]); };
+  return socket;
+}
+
+function renderJawRun(run) {
+  $("jaw-run-progress").hidden = false;
+  $("jaw-run-progress").value = run.progress;
+  const at = run.current_pressure_psig === null ? "" : ` · at ${run.current_pressure_psig} psig`;
+  let text = `${run.status} · ${run.readings.length} readings${at} · jaw ${run.jaw_profile || "?"}`;
+  if (run.message) text += ` · ${run.message}`;
+  if (run.profile_id) text += ` · stored as ${run.profile_id}`;
+  $("jaw-run-status").textContent = text;
+  const over = ["finished", "aborted", "failed"].includes(run.status);
+  $("jaw-run-abort").hidden = over;
+  $("jaw-run").disabled = !over;
+  if (run.status === "finished") { refreshProfiles(); showProfile(run.profile_id); }
+}
+
+async function startJawRun() {
+  try {
+    const run = await api("/calibrations/jaw/runs", { method: "POST", body: "{}", type: "application/json" });
+    renderJawRun(run);
+    follow(`/calibrations/jaw/runs/${run.id}`, renderJawRun);
+    $("jaw-run-abort").onclick = () => api(`/calibrations/jaw/runs/${run.id}/abort`, { method: "POST" }).then(renderJawRun).catch((err) => { $("jaw-run-status").textContent = err.message; });
+  } catch (err) {
+    $("jaw-run-status").textContent = err.message;
+  }
+}
+
 // ------------------------------------------------------------------ wiring
 
 async function init() {
   $("token").value = token();
   $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
-  $("kind").addEventListener("change", () => { upload = null; buildTable(); $("fit-step").hidden = true; });
+  $("kind").addEventListener("change", () => {
+    upload = null; buildTable(); $("fit-step").hidden = true; $("jaw-run-box").hidden = kind() !== "jaw";
+  });
+  $("jaw-run").addEventListener("click", startJawRun);
   $("add-row").addEventListener("click", () => { addRow({}); countRows(); });
   $("clear-rows").addEventListener("click", () => { upload = null; buildTable(); });
   $("data-table").addEventListener("input", () => { upload = null; countRows(); });

@@ -70,6 +70,13 @@ def test_upload_fit_activate_then_a_trial_uses_it(page: Any, tmp_path: Path) -> 
         assert before["config"]["calibration_profiles"]["jaw"] == "paper-eq7"
         assert _contraction_at_grip(after_steps) < _contraction_at_grip(before_steps) - 0.5
 
+        page.click("#jaw-run")  # the simulated load tester measures the active (stiff) jaw
+        expect(page.locator("#jaw-run-status")).to_contain_text("jaw jaw-1")
+        expect(page.locator("#jaw-run-status")).to_contain_text("stored as jaw-2", timeout=120_000)
+        expect(page.locator("#profiles tr[data-id=jaw-2]")).to_have_count(1)
+        run_fit = httpx.get(f"{server.url}/calibrations/jaw-2").json()["fit"]["coefficients"]
+        assert run_fit["c1"] == pytest.approx(STIFF.a, rel=0.05)
+
         page.click("#profiles tr[data-id=paper-eq7] button.activate")
         expect(page.locator("#active-profiles [data-kind=jaw]")).to_have_text("jaw: paper-eq7")
     finally:
