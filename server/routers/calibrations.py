@@ -3,7 +3,8 @@
 ``POST /calibrations/jaw`` and ``/calibrations/muscle`` take the measurements as
 ``text/csv`` (a header line, one reading per row) or JSON (a list of row objects, or
 ``{"rows": [...], "note": "..."}``), fit them and store the result as the kind's next
-profile. ``.../preview`` fits without storing (what the wizard shows before saving). Bad
+profile. ``.../preview`` fits without storing (what the wizard shows before saving; it
+needs the token too, since a fit costs CPU). Bad
 data answer 422 naming the problem and store nothing. The active profile of each kind is
 what trials starting afterwards run with.
 """
@@ -108,6 +109,7 @@ async def _analyse(kind: str, request: Request) -> tuple[dict[str, Any], str | N
 
 @router.post(
     "/{kind}/preview",
+    dependencies=MUTATION,  # stores nothing, but a fit costs CPU: not for anyone who asks
     openapi_extra=MEASUREMENTS,
     responses=ERRORS,
     summary="Fit measurements without storing them",

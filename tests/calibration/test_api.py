@@ -64,9 +64,9 @@ def test_a_jaw_csv_becomes_a_profile(client: httpx.Client) -> None:
 
 def test_json_rows_and_the_preview(client: httpx.Client) -> None:
     before = client.get("/calibrations").json()
-    preview = client.post(
-        "/calibrations/muscle/preview?figures=true", json=muscle_rows(noise_mm=0.3)
-    )
+    rows = muscle_rows(noise_mm=0.3)
+    assert client.post("/calibrations/muscle/preview", json=rows).status_code == 401
+    preview = client.post("/calibrations/muscle/preview?figures=true", json=rows, headers=AUTH)
     assert preview.status_code == 200, preview.text
     assert set(preview.json()["figures"]) == {"fit", "residuals"}
     assert preview.json()["statistics"]["valid_range_mm"][1] > 17
