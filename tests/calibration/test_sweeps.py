@@ -161,3 +161,27 @@ def test_abort_and_estop_end_a_sweep_and_free_the_rig(client: httpx.Client) -> N
     state = client.get(f"{SWEEPS}/{sid}").json()
     assert state["status"] == "aborted" and "emergency stop" in state["message"]
     assert client.get(f"{SWEEPS}/999").status_code == 404
+
+
+def test_an_operator_who_enters_nothing_ends_the_sweep_vented(client: httpx.Client) -> None:
+    plan = {"rig": "sim", "source": "operator", "settle_s": 0.1, "operator_timeout_s": 1.0}
+    sid = client.post(SWEEPS, json=plan).json()["id"]
+    deadline = time.monotonic() + 30
+    while (state := client.get(f"{SWEEPS}/{sid}").json())["status"] not in ("aborted", "failed"):
+        assert time.monotonic() < deadline, state
+        time.sleep(0.1)
+    assert state["status"] == "aborted" and "no readings for step 0 in 1 s" in state["message"]
+
+
+def test_readings_that_cannot_be_fitted_fail_the_sweep_naming_why(client: httpx.Client) -> None:
+    plan = {"rig": "sim", "source": "operator", "stop_psig": 3.0, "settle_s": 0.1, "readings": 1}
+    sid = client.post(SWEEPS, json=plan).json()["id"]
+    for step in range(7):  # a muscle that grows: the diameter column must be wrong
+        _at_step(client, sid, step)
+        client.post(f"{SWEEPS}/{sid}/readings", json={"diameters_mm": [90.0 + step]})
+    deadline = time.monotonic() + 30
+    while (state := client.get(f"{SWEEPS}/{sid}").json())["status"] != "failed":
+        assert state["status"] != "finished" and time.monotonic() < deadline, state
+        time.sleep(0.1)
+    assert "the diameters do not decrease" in state["message"]
+    assert [len(r) for r in state["readings_mm"]] == [1] * 7  # the readings are kept
