@@ -7,13 +7,18 @@ measured outlives them as the profile they store.
 
 from __future__ import annotations
 
+import asyncio
 import itertools
 import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from server.errors import RunNotFound
+from server.rig_session import RigSession
+
 RunT = TypeVar("RunT")
 FINAL = ("finished", "aborted", "failed")
+ABORT_WAIT_S = 15.0
 
 
 class CalibrationRuns:
@@ -49,3 +54,17 @@ def runs_of(app_state: Any) -> CalibrationRuns:
         if runs is None:
             runs = app_state.calibration_runs = CalibrationRuns()
         return runs
+
+
+def find_run(app_state: Any, run_id: int, kind: type[RunT], what: str) -> RunT:
+    run = runs_of(app_state).get(run_id, kind)
+    if run is None:
+        raise RunNotFound(f"no {what} with id {run_id}", run_id=run_id)
+    return run
+
+
+async def abort_run(session: RigSession, run_id: int) -> None:
+    """Abort a run through its session (as e-stop would) and wait, bounded, for its end."""
+    done = session.abort(CalibrationRuns.job_id(run_id), "aborted on request")
+    if done is not None:
+        await asyncio.wait_for(asyncio.wrap_future(done), ABORT_WAIT_S)

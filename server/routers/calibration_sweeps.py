@@ -18,10 +18,10 @@ from pydantic import BaseModel, Field, model_validator
 
 from server.auth import websocket_access
 from server.calibration_jobs import MuscleSweep, SweepPlan
-from server.calibration_runs import FINAL, CalibrationRuns, runs_of
+from server.calibration_runs import FINAL, CalibrationRuns, abort_run, find_run, runs_of
 from server.calibration_store import CalibrationStore
 from server.deps import MUTATION, SupervisorDep
-from server.errors import InvalidCalibration, RunNotFound
+from server.errors import InvalidCalibration
 from server.models import ErrorOut
 
 router = APIRouter(tags=["calibrations"])
@@ -67,10 +67,7 @@ class Redo(BaseModel):
 
 
 def _sweep(request: Request, sweep_id: int) -> MuscleSweep:
-    sweep = runs_of(request.app.state).get(sweep_id, MuscleSweep)
-    if sweep is None:
-        raise RunNotFound(f"no muscle sweep with id {sweep_id}", sweep_id=sweep_id)
-    return sweep
+    return find_run(request.app.state, sweep_id, MuscleSweep, "muscle sweep")
 
 
 @router.post("", status_code=201, dependencies=MUTATION, summary="Start a muscle sweep")
@@ -135,11 +132,7 @@ def redo(sweep_id: SweepId, body: Redo, request: Request) -> dict[str, Any]:
 async def abort(sweep_id: SweepId, request: Request, sup: SupervisorDep) -> dict[str, Any]:
     """End the sweep now and vent the muscle; nothing is stored."""
     sweep = _sweep(request, sweep_id)
-    done = sup.session(sweep.rig).abort(
-        CalibrationRuns.job_id(sweep.sweep_id), "aborted on request"
-    )
-    if done is not None:
-        await asyncio.wait_for(asyncio.wrap_future(done), 15.0)
+    await abort_run(sup.session(sweep.rig), sweep.sweep_id)
     return sweep.state()
 
 

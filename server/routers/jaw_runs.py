@@ -8,16 +8,15 @@ finishes its readings are stored as a jaw profile (``profile_id`` in the state).
 
 from __future__ import annotations
 
-import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path, Request, WebSocket
 from pydantic import BaseModel, Field
 
-from server.calibration_runs import CalibrationRuns, runs_of
+from server.calibration_runs import CalibrationRuns, abort_run, find_run, runs_of
 from server.calibration_store import CalibrationStore
 from server.deps import MUTATION, SupervisorDep
-from server.errors import InvalidCalibration, RunNotFound
+from server.errors import InvalidCalibration
 from server.jaw_runs import JawRun
 from server.models import ErrorOut
 from server.routers.calibration_sweeps import stream_run
@@ -43,10 +42,7 @@ class JawRunRequest(BaseModel):
 
 
 def _run(request: Request, run_id: int) -> JawRun:
-    run = runs_of(request.app.state).get(run_id, JawRun)
-    if run is None:
-        raise RunNotFound(f"no jaw indentation run with id {run_id}", run_id=run_id)
-    return run
+    return find_run(request.app.state, run_id, JawRun, "jaw indentation run")
 
 
 @router.post("", status_code=201, dependencies=MUTATION, summary="Start a jaw indentation run")
@@ -82,9 +78,7 @@ def state(run_id: RunId, request: Request) -> dict[str, Any]:
 async def abort(run_id: RunId, request: Request, sup: SupervisorDep) -> dict[str, Any]:
     """End the run at its next reading; nothing is stored."""
     run = _run(request, run_id)
-    done = sup.session(run.rig).abort(CalibrationRuns.job_id(run.run_id), "aborted on request")
-    if done is not None:
-        await asyncio.wait_for(asyncio.wrap_future(done), 15.0)
+    await abort_run(sup.session(run.rig), run.run_id)
     return run.state()
 
 
