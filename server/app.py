@@ -19,7 +19,7 @@ from fastapi.staticfiles import StaticFiles
 
 from server import http_errors
 from server.request_guard import WILDCARD_HOSTS, RequestGuard, allowed_host_names
-from server.routers import health, rig, stream, trials
+from server.routers import calibrations, health, rig, stream, trials
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
 
@@ -51,7 +51,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     http_errors.install(app)
-    for module in (trials, stream, rig, health):
+    for module in (trials, stream, rig, health, calibrations):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
     app.mount("/docs-assets", StaticFiles(directory=str(DOCS_ASSETS)), name="docs-assets")

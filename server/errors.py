@@ -7,6 +7,9 @@
     ├── RigBusy            409  the rig runs another trial (its id is in the body)
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
     ├── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── ProfileNotFound    404  no calibration profile with that id
+    ├── RunNotFound        404  no calibration run (sweep, jaw run) with that id
+    ├── InvalidCalibration 422  calibration data or a fit that cannot become a profile
     ├── LogUnavailable     503  the trial log cannot be written (disk full, I/O error)
     └── StartupRefused          the server must not start (exit code 2, never an HTTP answer)
         ├── DatabaseRefused     not our database, corrupt, or unreadable (names the file)
@@ -80,3 +83,20 @@ class DatabaseInUse(StartupRefused):
 
 class PortInUse(StartupRefused):
     code = "port_in_use"
+
+
+class ProfileNotFound(ServerError):
+    status_code = 404
+    code = "profile_not_found"
+
+
+class RunNotFound(ServerError):
+    status_code = 404
+    code = "run_not_found"
+
+
+class InvalidCalibration(ServerError):
+    """Bad calibration data or a failed fit; ``problem`` is the calibration error's tag."""
+
+    status_code = 422
+    code = "invalid_calibration"
