@@ -16,6 +16,7 @@ import secrets
 from urllib.parse import urlsplit
 
 from fastapi import HTTPException, Request, WebSocket, status
+from fastapi.responses import JSONResponse
 from starlette.requests import HTTPConnection
 
 BEARER_SUBPROTOCOL = "bearer"
@@ -74,3 +75,10 @@ def websocket_access(websocket: WebSocket) -> tuple[tuple[int, str] | None, str 
     ):
         return None, BEARER_SUBPROTOCOL
     return (status.HTTP_401_UNAUTHORIZED, "this stream requires a bearer token"), None
+
+
+async def deny_websocket(websocket: WebSocket, status_code: int, message: str) -> None:
+    """Refuse a handshake with an HTTP status and the API's JSON error body."""
+    await websocket.send_denial_response(
+        JSONResponse({"error": "stream_refused", "message": message}, status_code=status_code)
+    )

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Path, Request, WebSocket, WebSocketDisconnect
 from pydantic import BaseModel, Field, model_validator
 
-from server.auth import websocket_access
+from server.auth import deny_websocket, websocket_access
 from server.calibration_jobs import MuscleSweep, SweepPlan
 from server.calibration_runs import FINAL, CalibrationRuns, abort_run, find_run, runs_of
 from server.calibration_store import CalibrationStore
@@ -138,9 +138,12 @@ async def abort(sweep_id: SweepId, request: Request, sup: SupervisorDep) -> dict
 
 async def stream_run(websocket: WebSocket, run: Any) -> None:
     """One ``{"type": kind, kind: state}`` message per change of a run, until it ends."""
-    allowed, subprotocol = websocket_access(websocket)
-    if not allowed or run is None:
-        await websocket.close(1008, "unauthorised" if not allowed else "no such run")
+    refusal, subprotocol = websocket_access(websocket)
+    if refusal is not None:
+        await deny_websocket(websocket, *refusal)
+        return
+    if run is None:
+        await deny_websocket(websocket, 404, "no such calibration run")
         return
     await websocket.accept(subprotocol=subprotocol)
     kind = "sweep" if isinstance(run, MuscleSweep) else "run"

@@ -13,9 +13,8 @@ import asyncio
 import json
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
-from fastapi.responses import JSONResponse
 
-from server.auth import websocket_access
+from server.auth import deny_websocket, websocket_access
 from server.feeds import TrialFeed
 from server.routers.trials import trial_out
 from server.supervisor import Supervisor
@@ -24,12 +23,6 @@ from server.trial_store import FINAL_STATUSES, TrialRow
 router = APIRouter(tags=["trials"])
 REPLAY_BATCH = 500
 FEED_POLL_S = 0.02
-
-
-async def _deny(websocket: WebSocket, status: int, message: str) -> None:
-    await websocket.send_denial_response(
-        JSONResponse({"error": "stream_refused", "message": message}, status_code=status)
-    )
 
 
 def _header(row: TrialRow) -> str:
@@ -79,12 +72,12 @@ async def stream_trial(websocket: WebSocket, trial_id: str) -> None:
     sup: Supervisor = websocket.app.state.supervisor
     refusal, subprotocol = websocket_access(websocket)
     if refusal is not None:
-        await _deny(websocket, *refusal)
+        await deny_websocket(websocket, *refusal)
         return
     digits = trial_id.isascii() and trial_id.isdigit() and len(trial_id) <= 19
     number = int(trial_id) if digits else 0
     if not 1 <= number <= 2**62 or sup.store.get(number) is None:
-        await _deny(websocket, 404, f"no trial with id {trial_id[:40]!r}")
+        await deny_websocket(websocket, 404, f"no trial with id {trial_id[:40]!r}")
         return
     await _serve(websocket, sup, number, subprotocol)
 

@@ -111,7 +111,7 @@ def test_json_rows_and_the_preview(client: httpx.Client) -> None:
         ),
         ("muscle", muscle_csv(muscle_rows(top_psig=2.0)), "text/csv", "5 pressure steps"),
         ("muscle", '{"pressure_psig": [1]}', "application/json", "list of row objects"),
-        ("muscle", "{not json", "application/json", "not JSON"),
+        ("muscle", "{not json", "application/json", "invalid JSON"),
         ("muscle", "a,b", "application/xml", "unsupported content type"),
     ],
     ids=[
@@ -137,7 +137,10 @@ def test_bad_data_are_422_naming_the_problem_and_store_nothing(
         f"/calibrations/{path}", content=body, headers={**AUTH, "Content-Type": content_type}
     )
     assert r.status_code == 422, r.text
-    assert r.json()["error"] == "invalid_calibration"
+    # Malformed JSON is refused by the server's request guard before any route, in the one
+    # shape every endpoint shares; the rest is the calibration's own check.
+    malformed = content_type == "application/json" and message == "invalid JSON"
+    assert r.json()["error"] == ("validation_error" if malformed else "invalid_calibration")
     assert message in r.json()["message"]
     assert client.get("/calibrations").json() == before
     assert client.get("/calibrations/active").json() == active
