@@ -9,9 +9,12 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+
+if TYPE_CHECKING:
+    from controllers.grasp_modes import GraspMode
 
 Triple = tuple[float, float, float]
 
@@ -32,23 +35,43 @@ def _print_summary(summary: dict[str, Any]) -> None:
     final = summary["final_object_position"]
     if final is not None:
         typer.echo(f"  object at ({final[0]:.4f}, {final[1]:.4f}, {final[2]:.4f}) m")
-    typer.echo(f"  max jaw force {summary['max_jaw_force_n']:.1f} N")
+    typer.echo(
+        f"  max jaw force {summary['max_jaw_force_n']:.1f} N, grasp mode"
+        f" {summary['grasp_mode']['name']}, deformation {summary['deformation_mm']:.2f} mm"
+    )
 
 
-def _sweep(n: int, seed: int, workers: int, as_json: bool) -> None:
+def _grasp_mode(name: str, inhibit_gain: float | None, closing_speed: float | None) -> GraspMode:
+    from controllers.errors import ParameterError
+    from controllers.grasp_modes import mode_from_options
+
+    try:
+        return mode_from_options(name, inhibit_gain, closing_speed)
+    except ParameterError as exc:
+        _fail(str(exc))
+        raise
+
+
+def _sweep(n: int, seed: int, workers: int, as_json: bool, mode: GraspMode) -> None:
     from sim.sweep import run_sweep
 
-    result = run_sweep(n, seed=seed, workers=workers)
+    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode)
     summary = result.summary()
     if as_json:
         typer.echo(json.dumps(summary))
         return
     typer.echo(
-        f"{summary['episodes']} episodes, success {100 * summary['success_rate']:.0f} %,"
+        f"{summary['episodes']} episodes in mode {mode.name}, success"
+        f" {100 * summary['success_rate']:.1f} %, crushed {100 * summary['crushed_rate']:.1f} %,"
         f" wall {summary['wall_time_s']:.1f} s on {summary['workers']} workers"
     )
-    for reason, count in summary["failures"].items():
-        typer.echo(f"  {count} x {reason}")
+    typer.echo(
+        f"  peak grip force mean {summary['peak_grip_force_mean_n']:.1f} N,"
+        f" max {summary['peak_grip_force_max_n']:.1f} N;"
+        f" mean deformation {summary['deformation_mean_mm']:.2f} mm"
+    )
+    for reason, seeds in summary["failure_seeds"].items():
+        typer.echo(f"  {len(seeds)} x {reason}  (seeds {', '.join(map(str, seeds))})")
 
 
 def sim(
@@ -92,12 +115,32 @@ def sim(
     gui: Annotated[bool, typer.Option("--gui", help="open the PyBullet viewer")] = False,
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
     workers: Annotated[int, typer.Option("--workers", help="processes for --sweep")] = 2,
+    grasp_mode: Annotated[
+        str, typer.Option("--grasp-mode", help="original, force-inhibit or force-cap")
+    ] = "original",
+    inhibit_gain: Annotated[
+        float | None,
+        typer.Option("--inhibit-gain", help="force-inhibit: brake gain, 0.25..4", show_default="1"),
+    ] = None,
+    closing_speed: Annotated[
+        float | None,
+        typer.Option(
+            "--closing-speed", help="force-cap: jaw closing, mm/s, 0.5..50", show_default="2"
+        ),
+    ] = None,
+    crush_force: Annotated[
+        float | None, typer.Option("--crush-force", help="fragile object: breaks above N")
+    ] = None,
+    replay_seed: Annotated[
+        int | None, typer.Option("--replay-seed", help="rerun one sweep episode by its seed")
+    ] = None,
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
 
+    mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
     if sweep is not None:
-        _sweep(sweep, seed, workers, as_json)
+        _sweep(sweep, seed, workers, as_json, mode)
         return
     import asyncio
 
@@ -107,20 +150,26 @@ def sim(
     from sim.task import PAPER_OBJECT_POSITION, PAPER_TARGET_POSITION, TaskSpec
 
     try:
-        task = TaskSpec.from_options(
-            object=object,
-            mass_kg=mass,
-            size=size,
-            friction=friction,
-            object_position=object_pos or PAPER_OBJECT_POSITION,
-            target_position=target_pos or PAPER_TARGET_POSITION,
-            start_position=start_pos,
-            seed=seed,
-            pneumatics=not no_pneumatics,
-        )
+        if replay_seed is not None:
+            from sim.sweep import random_task
+
+            task = random_task(replay_seed)
+        else:
+            task = TaskSpec.from_options(
+                object=object,
+                mass_kg=mass,
+                size=size,
+                friction=friction,
+                crush_force_n=crush_force,
+                object_position=object_pos or PAPER_OBJECT_POSITION,
+                target_position=target_pos or PAPER_TARGET_POSITION,
+                start_position=start_pos,
+                seed=seed,
+                pneumatics=not no_pneumatics,
+            )
     except TaskError as exc:
         _fail(str(exc))
-    controller = GrasperController.load()
+    controller = GrasperController.load(grasp_mode=mode)
 
     async def episode() -> Any:
         rig = SimRig(task, gui=gui)
@@ -130,7 +179,7 @@ def sim(
             await rig.close()
 
     result = asyncio.run(episode())
-    summary = result.summary()
+    summary = {**result.summary(), "grasp_mode": mode.to_dict()}
     if log is not None:
         from sim.episode_log import write_csv
 

@@ -33,6 +33,7 @@ from controllers.encoding import (
     encode,
 )
 from controllers.errors import ObservationError, ParameterError
+from controllers.grasp_modes import GraspMode, thresholds_of
 from controllers.grasper_design import COMMANDS, DT_S
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
@@ -136,7 +137,15 @@ def as_readings(observation: ObservationLike) -> list[float]:
 class GrasperController:
     """One SNS grasper controller: reset, then one ``step`` per control period."""
 
-    def __init__(self, layers: list[Layer], weights_sha256: str, metadata: dict[str, object]):
+    def __init__(
+        self,
+        layers: list[Layer],
+        weights_sha256: str,
+        metadata: dict[str, object],
+        grasp_mode: GraspMode | None = None,
+    ):
+        self.grasp_mode = grasp_mode if grasp_mode is not None else GraspMode()
+        layers = self.grasp_mode.apply(layers, thresholds_of(metadata))
         self.network = CompiledNetwork(layers, DT_S)
         self.weights_sha256 = weights_sha256
         self.metadata = metadata
@@ -168,11 +177,14 @@ class GrasperController:
         self.reset()
 
     @classmethod
-    def load(cls, path: str | Path | None = None) -> GrasperController:
-        """Load trained weights (default: the weights shipped in controllers/weights/)."""
+    def load(
+        cls, path: str | Path | None = None, grasp_mode: GraspMode | None = None
+    ) -> GrasperController:
+        """Load trained weights (default: the weights shipped in controllers/weights/) and
+        add the circuit of ``grasp_mode`` (default: ``original``, the network unchanged)."""
         weights = Path(path) if path is not None else DEFAULT_WEIGHTS
         layers, digest = load_layers(weights)
-        return cls(layers, digest, read_metadata(weights))
+        return cls(layers, digest, read_metadata(weights), grasp_mode)
 
     def reset(self, phase: int = 1) -> None:
         """Back to phase I (or resume at ``phase`` 1..9) with every other neuron at rest."""

@@ -15,6 +15,11 @@ The runner connects the rig if it is not connected; it never closes it (the call
 the rig). It calls ``rig.stop()`` whenever the episode ends without reaching phase IX
 (timeout, abort, rig error), so the grasper is left safe.
 
+Harm to the object (``sim.deformation``) is judged from the jaw forces the rig reports:
+a fragile object whose crush force a jaw exceeds ends the episode as failed, reason
+``crushed in phase III (close_grasper) after 9.1 s: jaw 2 pressed 23.4 N, ...`` (the rig
+is stopped); a deformable object's permanent dent is reported as ``deformation_mm``.
+
 A timeout's reason says what the phase still lacked (``sim.shortfall``), e.g. ``timeout
 in phase III (close_grasper) after 120.0 s: jaw 3 at 6.1 N of the 15 N grip threshold
 (jaws 1, 2 at 16.2, 15.9 N)``.
@@ -39,6 +44,7 @@ from typing import Any, Protocol
 
 from devices.errors import DeviceError
 from devices.rig import Command, Observation, Rig
+from sim.deformation import ObjectHarm
 from sim.phases import DONE_PHASE, roman
 from sim.shortfall import controller_thresholds, shortfall
 
@@ -146,6 +152,9 @@ class EpisodeResult:
     final_object_position: Vec3 | None
     max_jaw_force_n: float
     steps: list[StepRecord] = field(default_factory=list)
+    crushed: bool = False
+    deformation_mm: float = 0.0
+    """Deepest permanent dent left in a plastically deformable object (0 otherwise)."""
     timing_s: dict[str, float] = field(default_factory=dict)
     """Wall time spent in the rig, the controller and record keeping."""
 
@@ -163,6 +172,8 @@ class EpisodeResult:
                 else [round(v, 6) for v in self.final_object_position]
             ),
             "max_jaw_force_n": round(self.max_jaw_force_n, 4),
+            "crushed": self.crushed,
+            "deformation_mm": round(self.deformation_mm, 4),
             "steps": len(self.steps),
         }
 
@@ -216,6 +227,7 @@ async def run_episode(
     max_force = 0.0
     reason: str | None = None
     done = False
+    harm = ObjectHarm.of(getattr(task, "object", None))
     obj = task.object_position
     tar = task.target_position
     t = 0.0
@@ -240,6 +252,11 @@ async def run_episode(
                     spans.append(PhaseSpan(phase, name, phase_start, t))
                 phase, name, phase_start = new_phase, controller.phase_name, t
             max_force = max(max_force, *forces)
+            harm.update(forces)
+            crush = harm.crush_reason()
+            if crush is not None:
+                reason = f"crushed in phase {roman(phase)} ({name}) after {t:.1f} s: {crush}"
+                break
             if phase == DONE_PHASE:
                 done = True
                 timing["rig"] += c1 - c0
@@ -306,5 +323,7 @@ async def run_episode(
         final_object_position=final_position,
         max_jaw_force_n=max_force,
         steps=steps,
+        crushed=harm.crushed_by is not None,
+        deformation_mm=harm.deformation_mm,
         timing_s=timing,
     )

@@ -5,13 +5,17 @@
 - ``shape``: ``"box"``, ``"cylinder"`` (upright) or ``"sphere"``;
 - ``size``: ``(x, y, z)`` extents in metres; a cylinder is ``(diameter, diameter, height)``,
   a sphere ``(diameter, diameter, diameter)``;
-- ``mass_kg``; ``friction``: the object/jaw (and object/platform) friction coefficient.
+- ``mass_kg``; ``friction``: the object/jaw (and object/platform) friction coefficient;
+- ``crush_force_n`` (fragile objects): the jaw force that breaks it, ``None``: unbreakable;
+- ``yield_force_n``, ``hardening_n_per_mm`` (plastically deformable objects): above the yield
+  force a jaw leaves a permanent dent of (F - yield) / hardening mm (``sim.deformation``).
 
 Presets: ``cube`` is the paper's simulated cube (1 kg, 39 x 39 x 34.5 mm, mu 0.75);
 ``box``, ``cylinder`` and ``sphere`` are mid-range examples; ``fig8-i`` .. ``fig8-vi`` carry
 the masses of the paper's Fig. 8 objects (58, 706, 328, 497, 62, 62.9 g). The paper gives
 no dimensions for those, so their shapes and sizes are ours, chosen inside the graspable
-range of ``sim.geometry``.
+range of ``sim.geometry``. ``egg`` is fragile (crush force 22 N), ``dough`` deforms plastically
+(yield 8 N, hardening 4 N/mm); both are light enough that friction holds them at the grip.
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ class ObjectSpec:
     size: Vec3
     mass_kg: float
     friction: float = 0.75
+    crush_force_n: float | None = None
+    yield_force_n: float | None = None
+    hardening_n_per_mm: float = 4.0
 
     @property
     def height(self) -> float:
@@ -63,6 +70,13 @@ class ObjectSpec:
             raise InvalidObject(f"mass must be positive, got {self.mass_kg} kg")
         if not (math.isfinite(self.friction) and 0.0 <= self.friction <= 2.0):
             raise InvalidObject(f"friction must be within [0, 2], got {self.friction}")
+        for label, value in (
+            ("crush_force_n", self.crush_force_n),
+            ("yield_force_n", self.yield_force_n),
+            ("hardening_n_per_mm", self.hardening_n_per_mm),
+        ):
+            if value is not None and not (math.isfinite(value) and 0 < value <= 1000):
+                raise InvalidObject(f"{label} must lie in (0, 1000], got {value}")
         x, y, z = self.size
         if self.shape == "cylinder" and not math.isclose(x, y, rel_tol=1e-6):
             raise InvalidObject(
@@ -98,12 +112,16 @@ class ObjectSpec:
         mass_kg: float | None = None,
         size: Vec3 | None = None,
         friction: float | None = None,
+        crush_force_n: float | None = None,
+        yield_force_n: float | None = None,
     ) -> ObjectSpec:
         return replace(
             self,
             mass_kg=self.mass_kg if mass_kg is None else mass_kg,
             size=self.size if size is None else size,
             friction=self.friction if friction is None else friction,
+            crush_force_n=self.crush_force_n if crush_force_n is None else crush_force_n,
+            yield_force_n=self.yield_force_n if yield_force_n is None else yield_force_n,
         )
 
 
@@ -118,6 +136,8 @@ PRESETS: dict[str, ObjectSpec] = {
     "fig8-iv": ObjectSpec("cylinder", (0.055, 0.055, 0.032), 0.497, 0.75),
     "fig8-v": ObjectSpec("box", (0.040, 0.040, 0.036), 0.062, 0.75),
     "fig8-vi": ObjectSpec("cylinder", (0.040, 0.040, 0.036), 0.0629, 0.75),
+    "egg": ObjectSpec("sphere", (0.040, 0.040, 0.040), 0.06, 0.75, crush_force_n=22.0),
+    "dough": ObjectSpec("cylinder", (0.045, 0.045, 0.035), 0.15, 0.75, yield_force_n=8.0),
 }
 FIG8_PRESETS = ("fig8-i", "fig8-ii", "fig8-iii", "fig8-iv", "fig8-v", "fig8-vi")
 

@@ -21,14 +21,18 @@ import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from multiprocessing import get_context
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_RANGE, HOVER_HEIGHT_M
 from sim.objects import ObjectSpec, Shape
 from sim.task import TaskSpec
+
+if TYPE_CHECKING:
+    from controllers.grasp_modes import GraspMode
 
 BED_HALF_M = 0.255
 
@@ -81,25 +85,28 @@ def random_task(seed: int) -> TaskSpec:
     return task
 
 
-_CONTROLLER: Any = None
+_CONTROLLERS: dict[Any, Any] = {}
 
 
-def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any]:
-    """One episode of ``task`` with the shipped controller; returns its JSON summary."""
+def run_task_episode(
+    task: TaskSpec, max_time_s: float = 120.0, grasp_mode: GraspMode | None = None
+) -> dict[str, Any]:
+    """One episode of ``task`` with the shipped controller in ``grasp_mode`` (default
+    ``original``); returns its JSON summary."""
     import asyncio
 
     from controllers import GrasperController
     from sim.episode import run_episode
     from sim.rig import SimRig
 
-    global _CONTROLLER
-    if _CONTROLLER is None:
-        _CONTROLLER = GrasperController.load()
+    if grasp_mode not in _CONTROLLERS:
+        _CONTROLLERS[grasp_mode] = GrasperController.load(grasp_mode=grasp_mode)
+    controller = _CONTROLLERS[grasp_mode]
 
     async def episode() -> dict[str, Any]:
         rig = SimRig(task)
         try:
-            result = await run_episode(rig, _CONTROLLER, task, max_time_s=max_time_s,
+            result = await run_episode(rig, controller, task, max_time_s=max_time_s,
                                        keep_steps=False)  # fmt: skip
         finally:
             await rig.close()
@@ -108,9 +115,9 @@ def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any
     return asyncio.run(episode())
 
 
-def _run_seed(seed: int) -> dict[str, Any]:
+def _run_seed(seed: int, grasp_mode: GraspMode | None = None) -> dict[str, Any]:
     task = random_task(seed)
-    summary = run_task_episode(task)
+    summary = run_task_episode(task, grasp_mode=grasp_mode)
     summary["seed"] = seed
     summary["task"] = task.to_dict()
     return summary
@@ -122,15 +129,30 @@ class SweepResult:
     wall_time_s: float
     workers: int
     failures: Counter[str] = field(default_factory=Counter)
+    grasp_mode: dict[str, Any] = field(default_factory=lambda: {"name": "original"})
 
     @property
     def success_rate(self) -> float:
         return sum(e["success"] for e in self.episodes) / max(len(self.episodes), 1)
 
     def summary(self) -> dict[str, Any]:
+        n = max(len(self.episodes), 1)
+        peaks = [e["max_jaw_force_n"] for e in self.episodes] or [0.0]
+        by_cause: dict[str, list[int]] = {}
+        for e in self.episodes:
+            if not e["success"]:
+                by_cause.setdefault(_failure_kind(e["reason"] or "unknown"), []).append(e["seed"])
         return {
             "episodes": len(self.episodes),
+            "grasp_mode": self.grasp_mode,
             "success_rate": self.success_rate,
+            "crushed_rate": sum(e.get("crushed", False) for e in self.episodes) / n,
+            "peak_grip_force_mean_n": round(sum(peaks) / len(peaks), 3),
+            "peak_grip_force_max_n": round(max(peaks), 3),
+            "deformation_mean_mm": round(
+                sum(e.get("deformation_mm", 0.0) for e in self.episodes) / n, 4
+            ),
+            "failure_seeds": by_cause,
             "failures": dict(self.failures.most_common()),
             "wall_time_s": round(self.wall_time_s, 2),
             "workers": self.workers,
@@ -146,16 +168,20 @@ def _failure_kind(reason: str) -> str:
     return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
 
 
-def run_sweep(n: int, seed: int = 0, workers: int = 2) -> SweepResult:
+def run_sweep(
+    n: int, seed: int = 0, workers: int = 2, grasp_mode: GraspMode | None = None
+) -> SweepResult:
     """Run ``n`` random episodes on ``workers`` processes (1: in this process)."""
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
+    run = partial(_run_seed, grasp_mode=grasp_mode)
     start = time.perf_counter()
     if workers <= 1:
-        episodes = [_run_seed(s) for s in seeds]
+        episodes = [run(s) for s in seeds]
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            episodes = list(pool.map(_run_seed, seeds, chunksize=max(1, n // (4 * workers))))
-    result = SweepResult(episodes, time.perf_counter() - start, max(workers, 1))
+            episodes = list(pool.map(run, seeds, chunksize=max(1, n // (4 * workers))))
+    mode = {"name": "original"} if grasp_mode is None else grasp_mode.to_dict()
+    result = SweepResult(episodes, time.perf_counter() - start, max(workers, 1), grasp_mode=mode)
     for e in episodes:
         if not e["success"]:
             result.failures[_failure_kind(e["reason"] or "unknown")] += 1

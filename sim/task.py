@@ -137,6 +137,7 @@ class TaskSpec:
                 "size": list(self.object.size),
                 "mass_kg": self.object.mass_kg,
                 "friction": self.object.friction,
+                **_harm_fields(self.object),
             },
             "object_position": list(self.object_position),
             "target_position": list(self.target_position),
@@ -153,6 +154,7 @@ class TaskSpec:
         mass_kg: float | None = None,
         size: Vec3 | None = None,
         friction: float | None = None,
+        crush_force_n: float | None = None,
         object_position: Vec3 = PAPER_OBJECT_POSITION,
         target_position: Vec3 = PAPER_TARGET_POSITION,
         start_position: Vec3 | None = None,
@@ -168,7 +170,9 @@ class TaskSpec:
         obj_pos = _vec3("object_position", object_position)
         start = default_start(obj_pos, workspace) if start_position is None else start_position
         task = cls(
-            object=base.with_overrides(mass_kg=mass_kg, size=size, friction=friction),
+            object=base.with_overrides(
+                mass_kg=mass_kg, size=size, friction=friction, crush_force_n=crush_force_n
+            ),
             object_position=obj_pos,
             target_position=_vec3("target_position", target_position),
             start_position=_vec3("start_position", start),
@@ -194,6 +198,9 @@ class TaskSpec:
                     size=_vec3("object.size", raw["size"]),
                     mass_kg=float(raw["mass_kg"]),
                     friction=float(raw.get("friction", 0.75)),
+                    crush_force_n=_optional_float(raw.get("crush_force_n")),
+                    yield_force_n=_optional_float(raw.get("yield_force_n")),
+                    hardening_n_per_mm=float(raw.get("hardening_n_per_mm", 4.0)),
                 )
             except (KeyError, TypeError, ValueError) as exc:
                 raise InvalidObject(
@@ -220,3 +227,18 @@ def _vec3(name: str, value: Any) -> Vec3:
     except (TypeError, ValueError):
         raise InvalidPosition(f"{name} must be three numbers (metres), got {value!r}") from None
     return (x, y, z)
+
+
+def _harm_fields(obj: ObjectSpec) -> dict[str, float]:
+    """The object's crush and yield parameters, for the objects that have them."""
+    out: dict[str, float] = {}
+    if obj.crush_force_n is not None:
+        out["crush_force_n"] = obj.crush_force_n
+    if obj.yield_force_n is not None:
+        out["yield_force_n"] = obj.yield_force_n
+        out["hardening_n_per_mm"] = obj.hardening_n_per_mm
+    return out
+
+
+def _optional_float(value: Any) -> float | None:
+    return None if value is None else float(value)

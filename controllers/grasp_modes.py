@@ -1,0 +1,170 @@
+"""Grasp modes: SNS circuits added to the grasper network that limit how hard the jaws squeeze.
+
+A mode never branches in Python: it adds named neurons and synapses to the loaded layers,
+with conductances derived here (docs/controller.md, "Grasp modes", draws each circuit).
+
+- ``original``: the paper's network, unchanged (the layers are returned as they are).
+- ``force-inhibit``: a graded force neuron ``F_squeeze`` (receptor layer) reports how far the
+  mean jaw force lies above the grip threshold, ``clip((F_mean - F_grip) / 10 N, 0, 1)``, and
+  inhibits the ``Jaw`` interneuron (conductance ``gain``, reversal ``BRAKE_E``). With a jaw
+  phase on, ``Jaw`` is fully on while ``F_mean <= F_grip + FREE_N / gain`` and silent from
+  ``F_grip + STOP_N / gain``: the closure stops where the squeeze reaches that band, in every
+  jaw phase. ``jaw_off`` gets the mirrored synapse, so it stays the exact complement.
+- ``force-cap``: ``Jaw_c`` becomes a sample-and-hold neuron. Its self-excitation (a current
+  synapse of weight 1 from its own previous activity) cancels its leak, so with no drive it
+  keeps its value exactly. ``Jaw_track = close_grasper AND NOT lift_object`` (interneuron)
+  ramps it closed at the closing speed (mm/s of command), ``jaw_off`` opens it with the
+  paper's 0.3 s time constant; from the grasp-to-lift hand-over until release neither
+  drive is on and the command holds the value it had when the grip detector fired.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from controllers.encoding import FORCE_SPAN_N, JAW_MAX_MM, Thresholds
+from controllers.errors import ParameterError
+from controllers.grasper_design import DT_S, MOTOR_TAU_S
+from controllers.network import Layer, LayerBuilder
+
+GRASP_MODES = ("original", "force-inhibit", "force-cap")
+INHIBIT_GAIN_RANGE = (0.25, 4.0)
+CLOSING_SPEED_RANGE_MM_S = (0.5, 50.0)
+DEFAULT_INHIBIT_GAIN = 1.0
+DEFAULT_CLOSING_SPEED_MM_S = 2.0
+
+SQUEEZE_SPAN_N = 10.0
+"""``F_squeeze`` rises from 0 to 1 over this many newtons of mean force above F_grip."""
+BRAKE_E = -20.0
+"""Reversal potential of the brake synapse onto ``Jaw`` (units of Jaw's activation range)."""
+# Jaw with one jaw phase on: U = (b + E_or + gain y E_brake) / (2 + gain y), b + E_or = 8.525.
+_JAW_DRIVE = 8.525
+FREE_N = SQUEEZE_SPAN_N * (_JAW_DRIVE - 2.0) / (1.0 - BRAKE_E)
+"""Jaw is fully on while gain * (F_mean - F_grip) <= FREE_N (3.11 N)."""
+STOP_N = SQUEEZE_SPAN_N * _JAW_DRIVE / -BRAKE_E
+"""Jaw is silent once gain * (F_mean - F_grip) >= STOP_N (4.26 N)."""
+# Transition-style AND NOT (command AND NOT successor), as grasper_design's _NEG_LIT.
+_TRACK = {"b": -8.975, "cmd": 22.45, "succ": -24.5}
+_JAW_TAU_S = MOTOR_TAU_S[3]
+"""Membrane time constant of the sample-and-hold Jaw_c (its opening speed: 0.3 s, as the paper)."""
+
+
+@dataclass(frozen=True, slots=True)
+class GraspMode:
+    """A grasp mode and its parameters (the ones the mode does not use are ignored)."""
+
+    name: str = "original"
+    inhibit_gain: float = DEFAULT_INHIBIT_GAIN
+    closing_speed_mm_s: float = DEFAULT_CLOSING_SPEED_MM_S
+
+    def __post_init__(self) -> None:
+        if self.name not in GRASP_MODES:
+            raise ParameterError(
+                f"unknown grasp mode {self.name!r}; choose one of {', '.join(GRASP_MODES)}"
+            )
+        _check_range("inhibit_gain", self.inhibit_gain, INHIBIT_GAIN_RANGE, "")
+        _check_range(
+            "closing_speed_mm_s", self.closing_speed_mm_s, CLOSING_SPEED_RANGE_MM_S, " mm/s"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The mode as recorded in a trial's configuration (only the parameters it uses)."""
+        params: dict[str, Any] = {"name": self.name}
+        if self.name == "force-inhibit":
+            params["inhibit_gain"] = self.inhibit_gain
+        if self.name == "force-cap":
+            params["closing_speed_mm_s"] = self.closing_speed_mm_s
+        return params
+
+    def apply(self, layers: list[Layer], thresholds: Thresholds) -> list[Layer]:
+        """The network of this mode: ``layers`` with the mode's neurons and synapses added."""
+        if self.name == "force-inhibit":
+            return _force_inhibit(layers, thresholds.grip_n, self.inhibit_gain)
+        if self.name == "force-cap":
+            return _force_cap(layers, self.closing_speed_mm_s)
+        return layers
+
+
+def _check_range(label: str, value: float, bounds: tuple[float, float], unit: str) -> None:
+    lo, hi = bounds
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise ParameterError(f"{label} must lie in [{lo}, {hi}]{unit}, got {value}")
+
+
+def thresholds_of(metadata: Mapping[str, object]) -> Thresholds:
+    """The thresholds recorded with trained weights (``training.thresholds``), else defaults."""
+    training = metadata.get("training")
+    recorded = training.get("thresholds") if isinstance(training, Mapping) else None
+    return Thresholds(**recorded) if isinstance(recorded, dict) else Thresholds()
+
+
+def extend(layer: Layer, neurons: Sequence[str] = (), inputs: Sequence[str] = ()) -> LayerBuilder:
+    """A builder holding ``layer``'s parameters with extra (empty) neurons and inputs."""
+    lb = LayerBuilder(layer.name, [*layer.neurons, *neurons], [*layer.inputs, *inputs])
+    n, m = layer.n, len(layer.inputs)
+    lb.W[:n, :m], lb.V[:n, :m] = layer.W, layer.V
+    lb.b[:n], lb.tau[:n] = layer.b, layer.tau
+    lb.E_lo[:n], lb.E_hi[:n] = layer.E_lo, layer.E_hi
+    return lb
+
+
+def _build(lb: LayerBuilder, old: Layer) -> Layer:
+    """Build ``lb``, keeping ``old``'s synapse mask (trained zeros stay trainable)."""
+    layer = lb.build()
+    mask = (layer.W != 0) | (layer.V != 0)
+    mask[: old.n, : len(old.inputs)] |= old.mask
+    return Layer(layer.name, layer.neurons, layer.inputs, layer.tau, layer.b, layer.W,
+                 layer.V, layer.E_lo, layer.E_hi, mask)  # fmt: skip
+
+
+def _replace(layers: list[Layer], *new: Layer) -> list[Layer]:
+    by_name = {layer.name: layer for layer in new}
+    return [by_name.get(layer.name, layer) for layer in layers]
+
+
+def _force_inhibit(layers: list[Layer], grip_n: float, gain: float) -> list[Layer]:
+    by_name = {layer.name: layer for layer in layers}
+    receptor, inter = by_name["receptor"], by_name["inter"]
+    rb = extend(receptor, neurons=["F_squeeze"])
+    for k in (1, 2, 3):
+        rb.current("F_squeeze", f"F{k}", 1.0 / 3.0)
+    rb.neuron("F_squeeze", -grip_n / FORCE_SPAN_N, e_hi=SQUEEZE_SPAN_N / FORCE_SPAN_N)
+    ib = extend(inter, inputs=["F_squeeze"])
+    ib.synapse("Jaw", "F_squeeze", gain, BRAKE_E)
+    ib.synapse("jaw_off", "F_squeeze", gain, 1.0 - BRAKE_E)
+    return _replace(layers, _build(rb, receptor), _build(ib, inter))
+
+
+def _force_cap(layers: list[Layer], closing_speed_mm_s: float) -> list[Layer]:
+    by_name = {layer.name: layer for layer in layers}
+    inter, motor = by_name["inter"], by_name["motor"]
+    ib = extend(inter, neurons=["Jaw_track"])
+    ib.synapse("Jaw_track", "close_grasper", 1.0, _TRACK["cmd"])
+    ib.synapse("Jaw_track", "lift_object", 1.0, _TRACK["succ"])
+    ib.neuron("Jaw_track", _TRACK["b"])
+    mb = extend(motor, inputs=["Jaw_track", "Jaw_c"])
+    row = mb.neurons.index("Jaw_c")
+    mb.W[row], mb.V[row] = 0.0, 0.0
+    # Tracking adds dt w / (tau + dt) per step (a ramp); jaw_off multiplies U by
+    # (tau + dt) / (tau + dt + dt G), the paper's 0.3 s opening for G = (tau + dt) / tau.
+    mb.current("Jaw_c", "Jaw_track", closing_speed_mm_s / JAW_MAX_MM * (_JAW_TAU_S + DT_S))
+    mb.synapse("Jaw_c", "jaw_off", (_JAW_TAU_S + DT_S) / _JAW_TAU_S, 0.0)
+    mb.current("Jaw_c", "Jaw_c", 1.0)
+    mb.neuron("Jaw_c", 0.0, tau=_JAW_TAU_S)
+    return _replace(layers, _build(ib, inter), _build(mb, motor))
+
+
+def mode_from_options(
+    name: str, inhibit_gain: float | None, closing_speed_mm_s: float | None
+) -> GraspMode:
+    """A ``GraspMode`` from optional CLI/API values (``None``: the default)."""
+    return GraspMode(
+        name=name,
+        inhibit_gain=DEFAULT_INHIBIT_GAIN if inhibit_gain is None else float(inhibit_gain),
+        closing_speed_mm_s=DEFAULT_CLOSING_SPEED_MM_S
+        if closing_speed_mm_s is None
+        else float(closing_speed_mm_s),
+    )
