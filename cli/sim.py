@@ -120,7 +120,7 @@ def sim(
     ] = "original",
     inhibit_gain: Annotated[
         float | None,
-        typer.Option("--inhibit-gain", help="force-inhibit: brake gain, 0.25..4", show_default="1"),
+        typer.Option("--inhibit-gain", help="force-inhibit: brake gain, 0.25..4", show_default="2"),
     ] = None,
     closing_speed: Annotated[
         float | None,

@@ -5,17 +5,20 @@ with conductances derived here (docs/controller.md, "Grasp modes", draws each ci
 
 - ``original``: the paper's network, unchanged (the layers are returned as they are).
 - ``force-inhibit``: a graded force neuron ``F_squeeze`` (receptor layer) reports how far the
-  mean jaw force lies above the grip threshold, ``clip((F_mean - F_grip) / 10 N, 0, 1)``, and
+  mean jaw force lies above the grip threshold, ``clip((F_mean - F_grip) / 10 N, 0, 1)``;
+  ``squeeze_brake`` (transition layer) relays it once the closing phase is over (shunted
+  while close_grasper was on at the previous step, so phase III closes as the paper's) and
   inhibits the ``Jaw`` interneuron (conductance ``gain``, reversal ``BRAKE_E``). With a jaw
-  phase on, ``Jaw`` is fully on while ``F_mean <= F_grip + FREE_N / gain`` and silent from
-  ``F_grip + STOP_N / gain``: the closure stops where the squeeze reaches that band, in every
-  jaw phase. ``jaw_off`` gets the mirrored synapse, so it stays the exact complement.
+  phase on, ``Jaw`` is fully on while ``gain * brake * 10 N <= FREE_N`` and silent from
+  ``STOP_N``: from the hand-over on, the squeeze is pulled back to F_grip + 3.1..4.3 N / gain.
+  ``jaw_off`` gets the mirrored synapse, so it stays the exact complement.
 - ``force-cap``: ``Jaw_c`` becomes a sample-and-hold neuron. Its self-excitation (a current
   synapse of weight 1 from its own previous activity) cancels its leak, so with no drive it
-  keeps its value exactly. ``Jaw_track = close_grasper AND NOT lift_object`` (interneuron)
-  ramps it closed at the closing speed (mm/s of command), ``jaw_off`` opens it with the
-  paper's 0.3 s time constant; from the grasp-to-lift hand-over until release neither
-  drive is on and the command holds the value it had when the grip detector fired.
+  keeps its value exactly. ``Jaw_track`` (interneuron), close_grasper AND NOT lift_object
+  (on once close_grasper - lift_object >= 0.55, off while it is <= 0.5), ramps it closed
+  at the closing speed (mm/s of command); ``jaw_off`` opens it with the paper's 0.3 s.
+  From the grasp-to-lift hand-over until release neither drive is on and the command
+  holds the value it had when the grip detector fired.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from controllers.network import Layer, LayerBuilder
 GRASP_MODES = ("original", "force-inhibit", "force-cap")
 INHIBIT_GAIN_RANGE = (0.25, 4.0)
 CLOSING_SPEED_RANGE_MM_S = (0.5, 50.0)
-DEFAULT_INHIBIT_GAIN = 1.0
+DEFAULT_INHIBIT_GAIN = 2.0
 DEFAULT_CLOSING_SPEED_MM_S = 2.0
 
 SQUEEZE_SPAN_N = 10.0
@@ -46,8 +49,12 @@ FREE_N = SQUEEZE_SPAN_N * (_JAW_DRIVE - 2.0) / (1.0 - BRAKE_E)
 """Jaw is fully on while gain * (F_mean - F_grip) <= FREE_N (3.11 N)."""
 STOP_N = SQUEEZE_SPAN_N * _JAW_DRIVE / -BRAKE_E
 """Jaw is silent once gain * (F_mean - F_grip) >= STOP_N (4.26 N)."""
-# Transition-style AND NOT (command AND NOT successor), as grasper_design's _NEG_LIT.
-_TRACK = {"b": -8.975, "cmd": 22.45, "succ": -24.5}
+# Jaw_track: numerator K (x - z - 0.51) over 1 + x + z for x = close_grasper, z = lift_object:
+# off (U <= 0) iff x - z <= 0.51; on (U >= 1) once x - z >= 0.55, which needs K >= 61.25.
+_TRACK_K = 80.0
+_TRACK = {"b": -0.51 * _TRACK_K, "cmd": _TRACK_K, "succ": -_TRACK_K}
+_SHUNT_G = 1e5
+"""The brake's shunt while close_grasper was on: it leaves at most 1e-5 of F_squeeze."""
 _JAW_TAU_S = MOTOR_TAU_S[3]
 """Membrane time constant of the sample-and-hold Jaw_c (its opening speed: 0.3 s, as the paper)."""
 
@@ -127,15 +134,18 @@ def _replace(layers: list[Layer], *new: Layer) -> list[Layer]:
 
 def _force_inhibit(layers: list[Layer], grip_n: float, gain: float) -> list[Layer]:
     by_name = {layer.name: layer for layer in layers}
-    receptor, inter = by_name["receptor"], by_name["inter"]
+    receptor, transition, inter = by_name["receptor"], by_name["transition"], by_name["inter"]
     rb = extend(receptor, neurons=["F_squeeze"])
     for k in (1, 2, 3):
         rb.current("F_squeeze", f"F{k}", 1.0 / 3.0)
     rb.neuron("F_squeeze", -grip_n / FORCE_SPAN_N, e_hi=SQUEEZE_SPAN_N / FORCE_SPAN_N)
-    ib = extend(inter, inputs=["F_squeeze"])
-    ib.synapse("Jaw", "F_squeeze", gain, BRAKE_E)
-    ib.synapse("jaw_off", "F_squeeze", gain, 1.0 - BRAKE_E)
-    return _replace(layers, _build(rb, receptor), _build(ib, inter))
+    tb = extend(transition, neurons=["squeeze_brake"], inputs=["F_squeeze"])
+    tb.current("squeeze_brake", "F_squeeze", 1.0)
+    tb.synapse("squeeze_brake", "close_grasper", _SHUNT_G, 0.0)
+    ib = extend(inter, inputs=["squeeze_brake"])
+    ib.synapse("Jaw", "squeeze_brake", gain, BRAKE_E)
+    ib.synapse("jaw_off", "squeeze_brake", gain, 1.0 - BRAKE_E)
+    return _replace(layers, _build(rb, receptor), _build(tb, transition), _build(ib, inter))
 
 
 def _force_cap(layers: list[Layer], closing_speed_mm_s: float) -> list[Layer]:

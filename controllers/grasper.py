@@ -145,8 +145,9 @@ class GrasperController:
         grasp_mode: GraspMode | None = None,
     ):
         self.grasp_mode = grasp_mode if grasp_mode is not None else GraspMode()
-        layers = self.grasp_mode.apply(layers, thresholds_of(metadata))
-        self.network = CompiledNetwork(layers, DT_S)
+        self.layers = self.grasp_mode.apply(layers, thresholds_of(metadata))
+        """The layers this controller runs: the loaded weights plus the grasp mode's circuit."""
+        self.network = CompiledNetwork(self.layers, DT_S)
         self.weights_sha256 = weights_sha256
         self.metadata = metadata
         net = self.network

@@ -6,7 +6,16 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
+from controllers.grasp_modes import (
+    CLOSING_SPEED_RANGE_MM_S,
+    DEFAULT_CLOSING_SPEED_MM_S,
+    DEFAULT_INHIBIT_GAIN,
+    INHIBIT_GAIN_RANGE,
+)
+
 RigName = Literal["sim", "virtual", "hardware"]
+GraspModeName = Literal["original", "force-inhibit", "force-cap"]
+HarmForce = Annotated[float, Field(gt=0.0, le=1000.0, allow_inf_nan=False)]
 TrialStatus = Literal["queued", "running", "succeeded", "failed", "aborted", "interrupted"]
 Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False)]
 Vec3 = tuple[Coordinate, Coordinate, Coordinate]
@@ -29,6 +38,9 @@ class ObjectIn(Strict):
     )
     mass_kg: float = Field(gt=0.0, le=5.0, allow_inf_nan=False)
     friction: float = Field(0.75, ge=0.0, le=2.0, allow_inf_nan=False)
+    crush_force_n: HarmForce | None = Field(None, description="fragile: breaks above this, N")
+    yield_force_n: HarmForce | None = Field(None, description="deformable: dents above this, N")
+    hardening_n_per_mm: HarmForce = Field(4.0, description="deformable: N per mm of dent")
 
 
 class TrialOptions(Strict):
@@ -38,6 +50,20 @@ class TrialOptions(Strict):
     pneumatics: bool = Field(True, description="sim: pneumatic lag model of the muscle")
     max_duration_s: float = Field(
         120.0, gt=0.0, le=3600.0, description="the trial fails if not done after this long"
+    )
+    inhibit_gain: float = Field(
+        DEFAULT_INHIBIT_GAIN,
+        ge=INHIBIT_GAIN_RANGE[0],
+        le=INHIBIT_GAIN_RANGE[1],
+        allow_inf_nan=False,
+        description="grasp mode force-inhibit: gain of the force brake on the jaw",
+    )
+    closing_speed_mm_s: float = Field(
+        DEFAULT_CLOSING_SPEED_MM_S,
+        ge=CLOSING_SPEED_RANGE_MM_S[0],
+        le=CLOSING_SPEED_RANGE_MM_S[1],
+        allow_inf_nan=False,
+        description="grasp mode force-cap: jaw closing speed, mm/s of command",
     )
 
 
@@ -60,6 +86,7 @@ class TrialRequest(Strict):
     object_position: Vec3 = Field(PAPER_OBJECT_POSITION, description="object centre, metres")
     target_position: Vec3 = Field(PAPER_TARGET_POSITION, description="target centre, metres")
     seed: int = Field(0, ge=0, le=2**31 - 1)
+    grasp_mode: GraspModeName = Field("original", description="the SNS circuit that grasps")
     realtime: bool = Field(True, description="sim only: false runs as fast as possible")
     queue: bool = Field(False, description="queue behind a running trial instead of 409")
     options: TrialOptions = TrialOptions.model_validate({})

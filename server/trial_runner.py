@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, cast
 
+from controllers.grasp_modes import GraspMode
 from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import Rig, RigDescription, Workspace
@@ -75,7 +76,8 @@ def build_task(request: TrialRequest, workspace: Workspace) -> TaskSpec:
             obj = preset(request.object)
         else:
             o = request.object
-            obj = ObjectSpec(o.shape, o.size, o.mass_kg, o.friction)
+            obj = ObjectSpec(o.shape, o.size, o.mass_kg, o.friction, o.crush_force_n,
+                             o.yield_force_n, o.hardening_n_per_mm)  # fmt: skip
         start = request.options.start_position or default_start(request.object_position, workspace)
         task = TaskSpec(
             object=obj,
@@ -104,6 +106,9 @@ def prepare_trial(
         "realtime": paced,
         "control_period_s": description.control_period_s,
         "max_duration_s": request.options.max_duration_s,
+        "grasp_mode": GraspMode(
+            request.grasp_mode, request.options.inhibit_gain, request.options.closing_speed_mm_s
+        ).to_dict(),
         "software_version": services.software_version,
     }
     return TrialJob(task, config, paced, description.control_period_s, services)
@@ -195,7 +200,7 @@ class TrialJob:
         reason: str | None = "the trial did not start"
         result: EpisodeResult | None = None
         try:
-            controller = GrasperController.load()
+            controller = GrasperController.load(grasp_mode=GraspMode(**self.config["grasp_mode"]))
             rig = await provider.acquire(self.task)
             names = list(controller.activities)
             config = {

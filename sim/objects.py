@@ -14,7 +14,7 @@ Presets: ``cube`` is the paper's simulated cube (1 kg, 39 x 39 x 34.5 mm, mu 0.7
 ``box``, ``cylinder`` and ``sphere`` are mid-range examples; ``fig8-i`` .. ``fig8-vi`` carry
 the masses of the paper's Fig. 8 objects (58, 706, 328, 497, 62, 62.9 g). The paper gives
 no dimensions for those, so their shapes and sizes are ours, chosen inside the graspable
-range of ``sim.geometry``. ``egg`` is fragile (crush force 22 N), ``dough`` deforms plastically
+range of ``sim.geometry``. ``egg`` is fragile (crush force 24 N), ``dough`` deforms plastically
 (yield 8 N, hardening 4 N/mm); both are light enough that friction holds them at the grip.
 """
 
@@ -136,7 +136,7 @@ PRESETS: dict[str, ObjectSpec] = {
     "fig8-iv": ObjectSpec("cylinder", (0.055, 0.055, 0.032), 0.497, 0.75),
     "fig8-v": ObjectSpec("box", (0.040, 0.040, 0.036), 0.062, 0.75),
     "fig8-vi": ObjectSpec("cylinder", (0.040, 0.040, 0.036), 0.0629, 0.75),
-    "egg": ObjectSpec("sphere", (0.040, 0.040, 0.040), 0.06, 0.75, crush_force_n=22.0),
+    "egg": ObjectSpec("sphere", (0.040, 0.040, 0.040), 0.06, 0.75, crush_force_n=24.0),
     "dough": ObjectSpec("cylinder", (0.045, 0.045, 0.035), 0.15, 0.75, yield_force_n=8.0),
 }
 FIG8_PRESETS = ("fig8-i", "fig8-ii", "fig8-iii", "fig8-iv", "fig8-v", "fig8-vi")
