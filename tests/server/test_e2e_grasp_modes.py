@@ -1,0 +1,58 @@
+"""Grasp modes and harmful objects through POST /trials on a real uvicorn process."""
+
+from __future__ import annotations
+
+import pytest
+
+from harness.server_process import ServerProcess, follow, wait_status
+
+pytestmark = pytest.mark.slow
+
+FRAGILE_CUBE = {"shape": "box", "size": [0.039, 0.039, 0.0345], "mass_kg": 1.0,
+                "crush_force_n": 20.0}  # fmt: skip
+
+
+def test_a_mode_is_run_recorded_and_its_neurons_logged(sim_server: ServerProcess) -> None:
+    with sim_server.client() as c:
+        body = {"realtime": False, "object": "egg", "grasp_mode": "force-inhibit",
+                "options": {"inhibit_gain": 3.0}}  # fmt: skip
+        created = c.post("/trials", json=body)
+        assert created.status_code == 201, created.text
+        header, _, end = follow(sim_server, created.json()["id"])
+        assert end["trial"]["status"] == "succeeded", end["trial"]["reason"]
+        assert {"F_squeeze", "squeeze_brake"} <= set(header["neuron_names"])
+        config = end["trial"]["config"]
+        assert config["grasp_mode"] == {"name": "force-inhibit", "inhibit_gain": 3.0}
+
+
+def test_a_crushed_object_fails_the_trial(sim_server: ServerProcess) -> None:
+    with sim_server.client() as c:
+        created = c.post("/trials", json={"realtime": False, "object": FRAGILE_CUBE})
+        assert created.status_code == 201, created.text
+        trial = wait_status(c, created.json()["id"], {"failed", "succeeded"}, timeout=120)
+        assert trial["status"] == "failed"
+        assert trial["reason"].startswith("crushed in phase III (close_grasper)")
+        assert trial["config"]["task"]["object"]["crush_force_n"] == 20.0
+        assert trial["config"]["grasp_mode"] == {"name": "original"}
+
+
+@pytest.mark.parametrize(
+    ("body", "field"),
+    [
+        ({"grasp_mode": "squeeze"}, "grasp_mode"),
+        ({"grasp_mode": "force-inhibit", "options": {"inhibit_gain": 9}}, "options.inhibit_gain"),
+        ({"options": {"closing_speed_mm_s": 0}}, "options.closing_speed_mm_s"),
+        ({"object": {**FRAGILE_CUBE, "crush_force_n": -1}}, "object.crush_force_n"),
+        ({"object": {**FRAGILE_CUBE, "yield_force_n": "soft"}}, "object.yield_force_n"),
+    ],
+)
+def test_bad_modes_and_harm_parameters_are_422(
+    sim_server: ServerProcess, body: dict[str, object], field: str
+) -> None:
+    with sim_server.client() as c:
+        before = c.get("/trials").json()["total"]
+        response = c.post("/trials", json=body)
+        assert response.status_code == 422, response.text
+        fields = [d["field"] for d in response.json()["detail"]]
+        assert field in fields, fields
+        assert c.get("/trials").json()["total"] == before

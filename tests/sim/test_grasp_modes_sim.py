@@ -1,0 +1,108 @@
+"""Every grasp mode closes the loop in PyBullet; the limiting modes protect a fragile object."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controllers import GrasperController
+from controllers.grasp_modes import GRASP_MODES, GraspMode
+from sim.episode import EpisodeResult, run_episode
+from sim.objects import PRESETS
+from sim.rig import SimRig
+from sim.sweep import run_sweep
+from sim.task import TaskSpec
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[2]
+
+
+async def _run(task: TaskSpec, mode: GraspMode) -> EpisodeResult:
+    rig = SimRig(task)
+    try:
+        return await run_episode(rig, GrasperController.load(grasp_mode=mode), task)
+    finally:
+        await rig.close()
+
+
+def _grasper(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [str(Path(sys.executable).parent / "grasper"), *args],
+        capture_output=True, text=True, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("name", GRASP_MODES)
+async def test_each_mode_picks_and_places_the_paper_cube(name: str) -> None:
+    result = await _run(TaskSpec(), GraspMode(name))
+    assert result.success, result.reason
+    assert [p.phase for p in result.phases] == list(range(1, 10))
+    grip = next(s for s in result.steps if s.phase == 4)
+    assert min(grip.jaw_forces) > 15.0
+    names = set(result.steps[0].activities)
+    added = {"force-inhibit": {"F_squeeze", "squeeze_brake"}, "force-cap": {"Jaw_track"}}
+    assert added.get(name, set()) <= names
+
+
+async def test_force_cap_holds_the_jaw_command_from_the_hand_over_to_release() -> None:
+    result = await _run(TaskSpec(), GraspMode("force-cap", closing_speed_mm_s=4.0))
+    assert result.success, result.reason
+    phases = np.array([s.phase for s in result.steps])
+    jaw = np.array([s.motor[3] for s in result.steps])
+    held = jaw[(phases >= 4) & (phases <= 6)]
+    assert np.all(held == held[0])
+    closing = jaw[phases == 3]
+    assert np.allclose(np.diff(closing)[: int(18 / 0.4)], 0.4, atol=1e-9), "4 mm/s ramp"
+
+
+async def test_force_inhibit_protects_the_egg_that_the_original_crushes() -> None:
+    original = await _run(TaskSpec(object=PRESETS["egg"]), GraspMode())
+    assert original.crushed and not original.success
+    inhibit = await _run(TaskSpec(object=PRESETS["egg"]), GraspMode("force-inhibit"))
+    assert inhibit.success, inhibit.reason
+    assert not inhibit.crushed
+    assert inhibit.max_jaw_force_n < 24.0 < original.max_jaw_force_n
+
+
+def test_cli_reports_a_crush_and_refuses_bad_modes() -> None:
+    crushed = _grasper("sim", "--json", "--crush-force", "20")
+    assert crushed.returncode == 1, crushed.stderr
+    summary = json.loads(crushed.stdout)
+    assert summary["success"] is False and summary["crushed"] is True
+    assert summary["reason"].startswith("crushed in phase III")
+    for args, message in (
+        (("--grasp-mode", "squeeze"), "unknown grasp mode 'squeeze'"),
+        (("--grasp-mode", "force-inhibit", "--inhibit-gain", "9"), "inhibit_gain must lie in"),
+        (("--grasp-mode", "force-cap", "--closing-speed", "0"), "closing_speed_mm_s must lie"),
+        (("--crush-force", "-3"), "crush_force_n must lie in"),
+    ):
+        bad = _grasper("sim", *args)
+        assert bad.returncode == 2 and message in bad.stderr, (args, bad.stderr)
+
+
+def test_a_sweep_is_reproducible_and_replays_one_seed() -> None:
+    mode = GraspMode("force-inhibit")
+    first = run_sweep(2, seed=11, workers=1, grasp_mode=mode)
+    again = run_sweep(2, seed=11, workers=1, grasp_mode=mode)
+
+    def strip(e: dict) -> dict:
+        return {k: v for k, v in e.items() if k != "wall_time_s"}
+
+    assert [strip(e) for e in first.episodes] == [strip(e) for e in again.episodes]
+    summary = first.summary()
+    assert summary["grasp_mode"] == mode.to_dict()
+    for key in ("crushed_rate", "peak_grip_force_mean_n", "peak_grip_force_max_n",
+                "deformation_mean_mm", "failure_seeds"):  # fmt: skip
+        assert key in summary
+    episode = first.episodes[0]
+    replay = _grasper("sim", "--json", "--replay-seed", str(episode["seed"]),
+                      "--grasp-mode", "force-inhibit")  # fmt: skip
+    replayed = json.loads(replay.stdout)
+    assert replayed["success"] == episode["success"]
+    assert replayed["sim_time_s"] == episode["sim_time_s"]
+    assert replayed["max_jaw_force_n"] == episode["max_jaw_force_n"]
