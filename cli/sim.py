@@ -35,10 +35,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
     final = summary["final_object_position"]
     if final is not None:
         typer.echo(f"  object at ({final[0]:.4f}, {final[1]:.4f}, {final[2]:.4f}) m")
-    typer.echo(
-        f"  max jaw force {summary['max_jaw_force_n']:.1f} N, grasp mode"
-        f" {summary['grasp_mode']['name']}, deformation {summary['deformation_mm']:.2f} mm"
-    )
+    typer.echo(f"  max jaw force {summary['max_jaw_force_n']:.1f} N")
+    mode = summary["grasp_mode"]
+    if mode["name"] != "original":
+        params = ", ".join(f"{k} {v:g}" for k, v in mode.items() if k != "name")
+        typer.echo(f"  grasp mode {mode['name']} ({params})")
+    if summary["deformation_mm"] > 0:
+        typer.echo(f"  deformation {summary['deformation_mm']:.2f} mm (deepest permanent dent)")
 
 
 def _grasp_mode(name: str, inhibit_gain: float | None, closing_speed: float | None) -> GraspMode:
@@ -52,10 +55,12 @@ def _grasp_mode(name: str, inhibit_gain: float | None, closing_speed: float | No
         raise
 
 
-def _sweep(n: int, seed: int, workers: int, as_json: bool, mode: GraspMode) -> None:
+def _sweep(
+    n: int, seed: int, workers: int, as_json: bool, mode: GraspMode, crush: float | None
+) -> None:
     from sim.sweep import run_sweep
 
-    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode)
+    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode, crush_force_n=crush)
     summary = result.summary()
     if as_json:
         typer.echo(json.dumps(summary))
@@ -139,8 +144,15 @@ def sim(
     from sim.errors import TaskError
 
     mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
+    if crush_force is not None:
+        from sim.objects import preset
+
+        try:
+            preset("cube").with_overrides(crush_force_n=crush_force).validate()
+        except TaskError as exc:
+            _fail(str(exc))
     if sweep is not None:
-        _sweep(sweep, seed, workers, as_json, mode)
+        _sweep(sweep, seed, workers, as_json, mode, crush_force)
         return
     import asyncio
 
@@ -153,7 +165,7 @@ def sim(
         if replay_seed is not None:
             from sim.sweep import random_task
 
-            task = random_task(replay_seed)
+            task = random_task(replay_seed, crush_force)
         else:
             task = TaskSpec.from_options(
                 object=object,

@@ -20,7 +20,7 @@ import math
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from multiprocessing import get_context
 from typing import TYPE_CHECKING, Any
@@ -56,10 +56,11 @@ def _random_object(rng: np.random.Generator) -> ObjectSpec:
             return ObjectSpec("box", (x / 1000, y / 1000, height), mass, friction)
 
 
-def random_task(seed: int) -> TaskSpec:
-    """A valid random task (see the module docstring for the distributions)."""
+def random_task(seed: int, crush_force_n: float | None = None) -> TaskSpec:
+    """A valid random task (see the module docstring for the distributions); with
+    ``crush_force_n`` the object is fragile (the draws stay the same)."""
     rng = np.random.default_rng(seed)
-    obj = _random_object(rng)
+    obj = replace(_random_object(rng), crush_force_n=crush_force_n)
     r = obj.circumradius_xy
     half = obj.height / 2
     platform = float(rng.uniform(-0.40, -0.30))
@@ -115,8 +116,10 @@ def run_task_episode(
     return asyncio.run(episode())
 
 
-def _run_seed(seed: int, grasp_mode: GraspMode | None = None) -> dict[str, Any]:
-    task = random_task(seed)
+def _run_seed(
+    seed: int, grasp_mode: GraspMode | None = None, crush_force_n: float | None = None
+) -> dict[str, Any]:
+    task = random_task(seed, crush_force_n)
     summary = run_task_episode(task, grasp_mode=grasp_mode)
     summary["seed"] = seed
     summary["task"] = task.to_dict()
@@ -169,11 +172,16 @@ def _failure_kind(reason: str) -> str:
 
 
 def run_sweep(
-    n: int, seed: int = 0, workers: int = 2, grasp_mode: GraspMode | None = None
+    n: int,
+    seed: int = 0,
+    workers: int = 2,
+    grasp_mode: GraspMode | None = None,
+    crush_force_n: float | None = None,
 ) -> SweepResult:
-    """Run ``n`` random episodes on ``workers`` processes (1: in this process)."""
+    """Run ``n`` random episodes on ``workers`` processes (1: in this process), in
+    ``grasp_mode``, on objects that break above ``crush_force_n`` if given."""
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
-    run = partial(_run_seed, grasp_mode=grasp_mode)
+    run = partial(_run_seed, grasp_mode=grasp_mode, crush_force_n=crush_force_n)
     start = time.perf_counter()
     if workers <= 1:
         episodes = [run(s) for s in seeds]
