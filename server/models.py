@@ -43,6 +43,12 @@ class ObjectIn(Strict):
     hardening_n_per_mm: HarmForce = Field(4.0, description="deformable: N per mm of dent")
 
 
+def _mode_parameter(default: float, bounds: tuple[float, float], description: str) -> Any:
+    """A grasp-mode parameter with the bounds ``controllers.grasp_modes`` enforces."""
+    return Field(default, ge=bounds[0], le=bounds[1], allow_inf_nan=False,
+                 description=f"grasp mode {description}")  # fmt: skip
+
+
 class TrialOptions(Strict):
     start_position: Vec3 | None = Field(
         None, description="grasper position at t = 0 (sim; default above and beside the object)"
@@ -51,19 +57,11 @@ class TrialOptions(Strict):
     max_duration_s: float = Field(
         120.0, gt=0.0, le=3600.0, description="the trial fails if not done after this long"
     )
-    inhibit_gain: float = Field(
-        DEFAULT_INHIBIT_GAIN,
-        ge=INHIBIT_GAIN_RANGE[0],
-        le=INHIBIT_GAIN_RANGE[1],
-        allow_inf_nan=False,
-        description="grasp mode force-inhibit: gain of the force brake on the jaw",
+    inhibit_gain: float = _mode_parameter(
+        DEFAULT_INHIBIT_GAIN, INHIBIT_GAIN_RANGE, "force-inhibit: gain of the force brake"
     )
-    closing_speed_mm_s: float = Field(
-        DEFAULT_CLOSING_SPEED_MM_S,
-        ge=CLOSING_SPEED_RANGE_MM_S[0],
-        le=CLOSING_SPEED_RANGE_MM_S[1],
-        allow_inf_nan=False,
-        description="grasp mode force-cap: jaw closing speed, mm/s of command",
+    closing_speed_mm_s: float = _mode_parameter(
+        DEFAULT_CLOSING_SPEED_MM_S, CLOSING_SPEED_RANGE_MM_S, "force-cap: jaw closing, mm/s"
     )
 
 

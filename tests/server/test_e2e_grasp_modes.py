@@ -36,23 +36,23 @@ def test_a_crushed_object_fails_the_trial(sim_server: ServerProcess) -> None:
         assert trial["config"]["grasp_mode"] == {"name": "original"}
 
 
-@pytest.mark.parametrize(
-    ("body", "field"),
-    [
-        ({"grasp_mode": "squeeze"}, "grasp_mode"),
-        ({"grasp_mode": "force-inhibit", "options": {"inhibit_gain": 9}}, "options.inhibit_gain"),
-        ({"options": {"closing_speed_mm_s": 0}}, "options.closing_speed_mm_s"),
-        ({"object": {**FRAGILE_CUBE, "crush_force_n": -1}}, "object.crush_force_n"),
-        ({"object": {**FRAGILE_CUBE, "yield_force_n": "soft"}}, "object.yield_force_n"),
-    ],
-)
-def test_bad_modes_and_harm_parameters_are_422(
-    sim_server: ServerProcess, body: dict[str, object], field: str
+BAD = [
+    ({"grasp_mode": "squeeze"}, "grasp_mode", "force-cap"),
+    ({"options": {"inhibit_gain": 9}}, "options.inhibit_gain", "4"),
+    ({"options": {"closing_speed_mm_s": 0}}, "options.closing_speed_mm_s", "0.5"),
+    ({"object": {**FRAGILE_CUBE, "crush_force_n": -1}}, "object.crush_force_n", "0"),
+    ({"object": {**FRAGILE_CUBE, "yield_force_n": "soft"}}, "object.yield_force_n", "number"),
+]
+
+
+def test_bad_modes_and_harm_parameters_are_422_naming_field_and_bound(
+    sim_server: ServerProcess,
 ) -> None:
     with sim_server.client() as c:
         before = c.get("/trials").json()["total"]
-        response = c.post("/trials", json=body)
-        assert response.status_code == 422, response.text
-        fields = [d["field"] for d in response.json()["detail"]]
-        assert field in fields, fields
+        for body, field, bound in BAD:
+            response = c.post("/trials", json=body)
+            assert response.status_code == 422, response.text
+            detail = {d["field"]: d["reason"] for d in response.json()["detail"]}
+            assert field in detail and bound in detail[field], (body, detail)
         assert c.get("/trials").json()["total"] == before
