@@ -9,8 +9,8 @@ with conductances derived here (docs/controller.md, "Grasp modes", draws each ci
   ``squeeze_brake`` (transition layer) relays it once the closing phase is over (shunted
   while close_grasper was on at the previous step, so phase III closes as the paper's) and
   inhibits the ``Jaw`` interneuron (conductance ``gain``, reversal ``BRAKE_E``). With a jaw
-  phase on, ``Jaw`` is fully on while ``gain * brake * 10 N <= FREE_N`` and silent from
-  ``STOP_N``: from the hand-over on, the squeeze is pulled back to F_grip + 3.1..4.3 N / gain.
+  phase on, ``Jaw`` is fully on while ``gain * brake * 10 N <= 3.11 N`` and silent from
+  4.26 N: from the hand-over on, the squeeze is pulled back to F_grip + 3.1..4.3 N / gain.
   ``jaw_off`` gets the mirrored synapse, so it stays the exact complement.
 - ``force-cap``: ``Jaw_c`` becomes a sample-and-hold neuron. Its self-excitation (a current
   synapse of weight 1 from its own previous activity) cancels its leak, so with no drive it
@@ -43,12 +43,9 @@ SQUEEZE_SPAN_N = 10.0
 """``F_squeeze`` rises from 0 to 1 over this many newtons of mean force above F_grip."""
 BRAKE_E = -20.0
 """Reversal potential of the brake synapse onto ``Jaw`` (units of Jaw's activation range)."""
-# Jaw with one jaw phase on: U = (b + E_or + gain y E_brake) / (2 + gain y), b + E_or = 8.525.
-_JAW_DRIVE = 8.525
-FREE_N = SQUEEZE_SPAN_N * (_JAW_DRIVE - 2.0) / (1.0 - BRAKE_E)
-"""Jaw is fully on while gain * (F_mean - F_grip) <= FREE_N (3.11 N)."""
-STOP_N = SQUEEZE_SPAN_N * _JAW_DRIVE / -BRAKE_E
-"""Jaw is silent once gain * (F_mean - F_grip) >= STOP_N (4.26 N)."""
+# Jaw with one jaw phase on and brake y: U = (8.525 + gain y E) / (2 + gain y) (b + E_or of
+# the OR design = 8.525), so Jaw = 1 while gain y <= 6.525 / (1 - E), i.e. gain * brake *
+# 10 N <= 3.11 N, and Jaw = 0 from gain y >= 8.525 / -E, i.e. 4.26 N.
 # Jaw_track: numerator K (x - z - 0.51) over 1 + x + z for x = close_grasper, z = lift_object:
 # off (U <= 0) iff x - z <= 0.51; on (U >= 1) once x - z >= 0.55, which needs K >= 61.25.
 _TRACK_K = 80.0
