@@ -55,12 +55,29 @@ def _grasp_mode(name: str, inhibit_gain: float | None, closing_speed: float | No
         raise
 
 
+def _harm(crush: float | None, yield_: float | None) -> tuple[float | None, float | None]:
+    """--crush-force / --yield-force, checked (exit 2 naming the field if out of range)."""
+    from sim.errors import TaskError
+    from sim.objects import preset
+
+    try:
+        preset("cube").with_overrides(crush_force_n=crush, yield_force_n=yield_).validate()
+    except TaskError as exc:
+        _fail(str(exc))
+    return crush, yield_
+
+
 def _sweep(
-    n: int, seed: int, workers: int, as_json: bool, mode: GraspMode, crush: float | None
+    n: int,
+    seed: int,
+    workers: int,
+    as_json: bool,
+    mode: GraspMode,
+    harm: tuple[float | None, float | None],
 ) -> None:
     from sim.sweep import run_sweep
 
-    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode, crush_force_n=crush)
+    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode, harm=harm)
     summary = result.summary()
     if as_json:
         typer.echo(json.dumps(summary))
@@ -136,6 +153,10 @@ def sim(
     crush_force: Annotated[
         float | None, typer.Option("--crush-force", help="fragile object: breaks above N")
     ] = None,
+    yield_force: Annotated[
+        float | None,
+        typer.Option("--yield-force", help="deformable object: dents above N (4 N/mm)"),
+    ] = None,
     replay_seed: Annotated[
         int | None, typer.Option("--replay-seed", help="rerun one sweep episode by its seed")
     ] = None,
@@ -144,15 +165,9 @@ def sim(
     from sim.errors import TaskError
 
     mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
-    if crush_force is not None:
-        from sim.objects import preset
-
-        try:
-            preset("cube").with_overrides(crush_force_n=crush_force).validate()
-        except TaskError as exc:
-            _fail(str(exc))
+    harm = _harm(crush_force, yield_force)
     if sweep is not None:
-        _sweep(sweep, seed, workers, as_json, mode, crush_force)
+        _sweep(sweep, seed, workers, as_json, mode, harm)
         return
     import asyncio
 
@@ -165,7 +180,7 @@ def sim(
         if replay_seed is not None:
             from sim.sweep import random_task
 
-            task = random_task(replay_seed, crush_force)
+            task = random_task(replay_seed, *harm)
         else:
             task = TaskSpec.from_options(
                 object=object,
@@ -173,6 +188,7 @@ def sim(
                 size=size,
                 friction=friction,
                 crush_force_n=crush_force,
+                yield_force_n=yield_force,
                 object_position=object_pos or PAPER_OBJECT_POSITION,
                 target_position=target_pos or PAPER_TARGET_POSITION,
                 start_position=start_pos,

@@ -56,11 +56,13 @@ def _random_object(rng: np.random.Generator) -> ObjectSpec:
             return ObjectSpec("box", (x / 1000, y / 1000, height), mass, friction)
 
 
-def random_task(seed: int, crush_force_n: float | None = None) -> TaskSpec:
-    """A valid random task (see the module docstring for the distributions); with
-    ``crush_force_n`` the object is fragile (the draws stay the same)."""
+def random_task(
+    seed: int, crush_force_n: float | None = None, yield_force_n: float | None = None
+) -> TaskSpec:
+    """A valid random task (see the module docstring for the distributions), its object
+    made fragile or deformable by the two forces if given (the draws stay the same)."""
     rng = np.random.default_rng(seed)
-    obj = replace(_random_object(rng), crush_force_n=crush_force_n)
+    obj = replace(_random_object(rng), crush_force_n=crush_force_n, yield_force_n=yield_force_n)
     r = obj.circumradius_xy
     half = obj.height / 2
     platform = float(rng.uniform(-0.40, -0.30))
@@ -117,9 +119,11 @@ def run_task_episode(
 
 
 def _run_seed(
-    seed: int, grasp_mode: GraspMode | None = None, crush_force_n: float | None = None
+    seed: int,
+    grasp_mode: GraspMode | None = None,
+    harm: tuple[float | None, float | None] = (None, None),
 ) -> dict[str, Any]:
-    task = random_task(seed, crush_force_n)
+    task = random_task(seed, *harm)
     summary = run_task_episode(task, grasp_mode=grasp_mode)
     summary["seed"] = seed
     summary["task"] = task.to_dict()
@@ -176,12 +180,12 @@ def run_sweep(
     seed: int = 0,
     workers: int = 2,
     grasp_mode: GraspMode | None = None,
-    crush_force_n: float | None = None,
+    harm: tuple[float | None, float | None] = (None, None),
 ) -> SweepResult:
     """Run ``n`` random episodes on ``workers`` processes (1: in this process), in
-    ``grasp_mode``, on objects that break above ``crush_force_n`` if given."""
+    ``grasp_mode``; ``harm`` = (crush_force_n, yield_force_n) of every object."""
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
-    run = partial(_run_seed, grasp_mode=grasp_mode, crush_force_n=crush_force_n)
+    run = partial(_run_seed, grasp_mode=grasp_mode, harm=harm)
     start = time.perf_counter()
     if workers <= 1:
         episodes = [run(s) for s in seeds]

@@ -155,6 +155,7 @@ class TaskSpec:
         size: Vec3 | None = None,
         friction: float | None = None,
         crush_force_n: float | None = None,
+        yield_force_n: float | None = None,
         object_position: Vec3 = PAPER_OBJECT_POSITION,
         target_position: Vec3 = PAPER_TARGET_POSITION,
         start_position: Vec3 | None = None,
@@ -171,7 +172,11 @@ class TaskSpec:
         start = default_start(obj_pos, workspace) if start_position is None else start_position
         task = cls(
             object=base.with_overrides(
-                mass_kg=mass_kg, size=size, friction=friction, crush_force_n=crush_force_n
+                mass_kg=mass_kg,
+                size=size,
+                friction=friction,
+                crush_force_n=crush_force_n,
+                yield_force_n=yield_force_n,
             ),
             object_position=obj_pos,
             target_position=_vec3("target_position", target_position),

@@ -80,6 +80,7 @@ def test_cli_reports_a_crush_and_refuses_bad_modes() -> None:
         (("--grasp-mode", "force-inhibit", "--inhibit-gain", "9"), "inhibit_gain must lie in"),
         (("--grasp-mode", "force-cap", "--closing-speed", "0"), "closing_speed_mm_s must lie"),
         (("--crush-force", "-3"), "crush_force_n must lie in"),
+        (("--sweep", "2", "--yield-force", "0"), "yield_force_n must lie in"),
     ):
         bad = _grasper("sim", *args)
         assert bad.returncode == 2 and message in bad.stderr, (args, bad.stderr)
@@ -87,8 +88,8 @@ def test_cli_reports_a_crush_and_refuses_bad_modes() -> None:
 
 def test_a_sweep_is_reproducible_and_replays_one_seed() -> None:
     mode = GraspMode("force-inhibit")
-    first = run_sweep(2, seed=11, workers=1, grasp_mode=mode)
-    again = run_sweep(2, seed=11, workers=1, grasp_mode=mode)
+    first = run_sweep(2, seed=11, workers=1, grasp_mode=mode, harm=(None, 10.0))
+    again = run_sweep(2, seed=11, workers=1, grasp_mode=mode, harm=(None, 10.0))
 
     def strip(e: dict) -> dict:
         return {k: v for k, v in e.items() if k != "wall_time_s"}
@@ -99,10 +100,12 @@ def test_a_sweep_is_reproducible_and_replays_one_seed() -> None:
     for key in ("crushed_rate", "peak_grip_force_mean_n", "peak_grip_force_max_n",
                 "deformation_mean_mm", "failure_seeds"):  # fmt: skip
         assert key in summary
+    assert summary["deformation_mean_mm"] > 0 and summary["crushed_rate"] == 0
     episode = first.episodes[0]
     replay = _grasper("sim", "--json", "--replay-seed", str(episode["seed"]),
-                      "--grasp-mode", "force-inhibit")  # fmt: skip
+                      "--grasp-mode", "force-inhibit", "--yield-force", "10")  # fmt: skip
     replayed = json.loads(replay.stdout)
     assert replayed["success"] == episode["success"]
     assert replayed["sim_time_s"] == episode["sim_time_s"]
     assert replayed["max_jaw_force_n"] == episode["max_jaw_force_n"]
+    assert replayed["deformation_mm"] == episode["deformation_mm"] > 0
