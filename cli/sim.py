@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -72,18 +73,32 @@ def _sweep(
     seed: int,
     workers: int,
     as_json: bool,
-    mode: GraspMode,
+    modes: list[GraspMode],
     harm: tuple[float | None, float | None],
+    plot: Path | None,
 ) -> None:
+    """One sweep per mode on the same tasks; JSON: the summary (several modes: by name)."""
     from sim.sweep import run_sweep
 
-    result = run_sweep(n, seed=seed, workers=workers, grasp_mode=mode, harm=harm)
-    summary = result.summary()
+    results = {
+        m.name: run_sweep(n, seed=seed, workers=workers, grasp_mode=m, harm=harm) for m in modes
+    }
+    summaries = {name: r.summary() for name, r in results.items()}
+    if plot is not None:
+        from sim.mode_plot import plot_modes
+
+        plot_modes(results, plot, harm[0])
     if as_json:
-        typer.echo(json.dumps(summary))
+        one = len(modes) == 1
+        typer.echo(json.dumps(summaries[modes[0].name] if one else {"modes": summaries}))
         return
+    for name, summary in summaries.items():
+        _print_sweep(name, summary)
+
+
+def _print_sweep(name: str, summary: dict[str, Any]) -> None:
     typer.echo(
-        f"{summary['episodes']} episodes in mode {mode.name}, success"
+        f"{summary['episodes']} episodes in mode {name}, success"
         f" {100 * summary['success_rate']:.1f} %, crushed {100 * summary['crushed_rate']:.1f} %,"
         f" wall {summary['wall_time_s']:.1f} s on {summary['workers']} workers"
     )
@@ -133,7 +148,12 @@ def sim(
     sweep: Annotated[
         int | None, typer.Option("--sweep", help="run N randomised episodes instead", min=1)
     ] = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Fig. 7/9 style figure")] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            "--plot", help="Fig. 7/9 style figure; with --sweep: peak force, dent by mode"
+        ),
+    ] = None,
     gui: Annotated[bool, typer.Option("--gui", help="open the PyBullet viewer")] = False,
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
     workers: Annotated[int, typer.Option("--workers", help="processes for --sweep")] = 2,
@@ -160,14 +180,23 @@ def sim(
     replay_seed: Annotated[
         int | None, typer.Option("--replay-seed", help="rerun one sweep episode by its seed")
     ] = None,
+    compare_modes: Annotated[
+        bool,
+        typer.Option("--compare-modes", help="with --sweep: every grasp mode on the same tasks"),
+    ] = False,
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
 
     mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
     harm = _harm(crush_force, yield_force)
+    if compare_modes and sweep is None:
+        _fail("--compare-modes needs --sweep N")
     if sweep is not None:
-        _sweep(sweep, seed, workers, as_json, mode, harm)
+        from controllers.grasp_modes import GRASP_MODES
+
+        modes = [replace(mode, name=name) for name in GRASP_MODES] if compare_modes else [mode]
+        _sweep(sweep, seed, workers, as_json, modes, harm, plot)
         return
     import asyncio
 

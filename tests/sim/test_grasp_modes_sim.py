@@ -109,3 +109,17 @@ def test_a_sweep_is_reproducible_and_replays_one_seed() -> None:
     assert replayed["sim_time_s"] == episode["sim_time_s"]
     assert replayed["max_jaw_force_n"] == episode["max_jaw_force_n"]
     assert replayed["deformation_mm"] == episode["deformation_mm"] > 0
+
+
+def test_compare_modes_runs_every_mode_on_the_same_tasks_and_plots(tmp_path: Path) -> None:
+    plot = tmp_path / "modes.png"
+    done = _grasper("sim", "--sweep", "1", "--seed", "2", "--workers", "1", "--compare-modes",
+                    "--crush-force", "22", "--json", "--plot", str(plot))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    modes = json.loads(done.stdout)["modes"]
+    assert list(modes) == list(GRASP_MODES)
+    assert all(m["episodes"] == 1 for m in modes.values())
+    assert {m["grasp_mode"]["name"] for m in modes.values()} == set(GRASP_MODES)
+    assert plot.stat().st_size > 10_000 and plot.read_bytes()[:4] == b"\x89PNG"
+    alone = _grasper("sim", "--compare-modes")
+    assert alone.returncode == 2 and "--compare-modes needs --sweep" in alone.stderr
