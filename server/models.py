@@ -11,7 +11,16 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
+from controllers.grasp_modes import (
+    CLOSING_SPEED_RANGE_MM_S,
+    DEFAULT_CLOSING_SPEED_MM_S,
+    DEFAULT_INHIBIT_GAIN,
+    INHIBIT_GAIN_RANGE,
+)
+
 RigName = Literal["sim", "virtual", "hardware"]
+GraspModeName = Literal["original", "force-inhibit", "force-cap"]
+HarmForce = Annotated[float, Field(gt=0.0, le=1000.0, allow_inf_nan=False)]
 TrialStatus = Literal["queued", "running", "succeeded", "failed", "aborted", "interrupted"]
 Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False, strict=True)]
 Vec3 = tuple[Coordinate, Coordinate, Coordinate]
@@ -34,6 +43,21 @@ class ObjectIn(Strict):
     )
     mass_kg: float = Field(gt=0.0, le=5.0, allow_inf_nan=False, strict=True)
     friction: float = Field(0.75, ge=0.0, le=2.0, allow_inf_nan=False, strict=True)
+    crush_force_n: HarmForce | None = Field(
+        None, strict=True, description="fragile: breaks above this, N"
+    )
+    yield_force_n: HarmForce | None = Field(
+        None, strict=True, description="deformable: dents above this, N"
+    )
+    hardening_n_per_mm: HarmForce = Field(
+        4.0, strict=True, description="deformable: N per mm of dent"
+    )
+
+
+def _mode_parameter(default: float, bounds: tuple[float, float], description: str) -> Any:
+    """A grasp-mode parameter with the bounds ``controllers.grasp_modes`` enforces."""
+    return Field(default, ge=bounds[0], le=bounds[1], allow_inf_nan=False, strict=True,
+                 description=f"grasp mode {description}")  # fmt: skip
 
 
 class TrialOptions(Strict):
@@ -49,6 +73,12 @@ class TrialOptions(Strict):
         le=3600.0,
         strict=True,
         description="the trial fails if not done after this long",
+    )
+    inhibit_gain: float = _mode_parameter(
+        DEFAULT_INHIBIT_GAIN, INHIBIT_GAIN_RANGE, "force-inhibit: gain of the force brake"
+    )
+    closing_speed_mm_s: float = _mode_parameter(
+        DEFAULT_CLOSING_SPEED_MM_S, CLOSING_SPEED_RANGE_MM_S, "force-cap: jaw closing, mm/s"
     )
 
 
@@ -71,6 +101,7 @@ class TrialRequest(Strict):
     object_position: Vec3 = Field(PAPER_OBJECT_POSITION, description="object centre, metres")
     target_position: Vec3 = Field(PAPER_TARGET_POSITION, description="target centre, metres")
     seed: int = Field(0, ge=0, le=2**31 - 1, strict=True)
+    grasp_mode: GraspModeName = Field("original", description="the SNS circuit that grasps")
     realtime: bool = Field(
         True, strict=True, description="sim only: false runs as fast as possible"
     )
