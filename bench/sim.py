@@ -64,7 +64,7 @@ def bench_episode(repeats: int = 7) -> dict[str, float]:
 
 
 def bench_sweep(n: int = 100, workers: int = 2) -> dict[str, Any]:
-    from sim.sweep import run_sweep
+    from experiments.sweep import run_sweep
 
     return run_sweep(n, seed=0, workers=workers).summary()
 

@@ -33,7 +33,7 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
 
 def _sweep(n: int, seed: int, workers: int, as_json: bool) -> None:
-    from sim.sweep import run_sweep
+    from experiments.sweep import run_sweep
 
     result = run_sweep(n, seed=seed, workers=workers)
     summary = result.summary()

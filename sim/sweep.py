@@ -1,8 +1,9 @@
-"""Randomised episode sweeps (``grasper sim --sweep N``), spread over worker processes.
+"""Randomised episodes: the task of a seed, and one episode of it as a plain record.
 
 Episode ``i`` of a sweep with seed ``s`` draws its task from ``random_task(seed_i)``, where
-``seed_i`` comes from ``numpy.random.SeedSequence(s).spawn``: the same ``(N, s)`` always
-gives the same tasks and, the simulation being deterministic, the same outcomes. A task:
+``seed_i`` comes from ``numpy.random.SeedSequence(s).spawn`` (``episode_seeds``): the same
+``(N, s)`` always gives the same tasks and, the simulation being deterministic, the same
+outcomes, whichever process runs them. A task, with the default ``SweepRanges``:
 
 - shape uniformly among box, cylinder, sphere; size uniform within the graspable range of
   ``sim.geometry`` (1 mm inside each limit); mass 50-1000 g; friction 0.5-1.0;
@@ -11,34 +12,57 @@ gives the same tasks and, the simulation being deterministic, the same outcomes.
   least a grasper's width from a pedestal;
 - the grasper starting anywhere over the bed, 0-1 cm above the object's hover height.
 
-Each worker process owns its PyBullet clients and loads the controller once.
+``run_seed_episode`` is what every engine's worker runs: it loads the controller once per
+process and returns a JSON-ready record (``episode_record``).
 """
 
 from __future__ import annotations
 
 import math
-import time
-from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
-from multiprocessing import get_context
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
+from sim.episode import StepRecord, StopFlag
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_RANGE, HOVER_HEIGHT_M
 from sim.objects import ObjectSpec, Shape
 from sim.task import TaskSpec
 
 BED_HALF_M = 0.255
+START_RISE_M = 0.01
+"""The start lies up to this far above the object's hover height."""
+Span = tuple[float, float]
 
 
-def _random_object(rng: np.random.Generator) -> ObjectSpec:
+@dataclass(frozen=True, slots=True)
+class SweepRanges:
+    """The random ranges of a sweep (``experiments.config`` checks them against the rig)."""
+
+    mass_kg: Span = (0.05, 1.0)
+    friction: Span = (0.5, 1.0)
+    platform_z_m: Span = (-0.40, -0.30)
+    pedestal_m: Span = (0.0, 0.025)
+    shapes: tuple[Shape, ...] = ("box", "cylinder", "sphere")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: list(v) for k, v in asdict(self).items()}
+
+
+DEFAULT_RANGES = SweepRanges()
+
+
+def episode_seeds(seed: int, n: int) -> list[int]:
+    """The task seed of each of the ``n`` episodes of a sweep seeded ``seed``."""
+    return [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _random_object(rng: np.random.Generator, ranges: SweepRanges) -> ObjectSpec:
     g = DEFAULT_RANGE
-    shape: Shape = ("box", "cylinder", "sphere")[int(rng.integers(3))]
+    shape = ranges.shapes[int(rng.integers(len(ranges.shapes)))]
     lo_w, hi_w = 2 * g.min_inradius_mm + 1.0, 2 * g.max_circumradius_mm - 1.0
     lo_h, hi_h = g.min_height_mm + 1.0, g.max_height_mm - 1.0
-    mass, friction = float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.5, 1.0))
+    mass, friction = float(rng.uniform(*ranges.mass_kg)), float(rng.uniform(*ranges.friction))
     if shape == "sphere":
         d = float(rng.uniform(max(lo_w, lo_h), min(hi_w, hi_h))) / 1000
         return ObjectSpec("sphere", (d, d, d), mass, friction)
@@ -52,14 +76,16 @@ def _random_object(rng: np.random.Generator) -> ObjectSpec:
             return ObjectSpec("box", (x / 1000, y / 1000, height), mass, friction)
 
 
-def random_task(seed: int) -> TaskSpec:
+def random_task(
+    seed: int, ranges: SweepRanges = DEFAULT_RANGES, *, pneumatics: bool = True
+) -> TaskSpec:
     """A valid random task (see the module docstring for the distributions)."""
     rng = np.random.default_rng(seed)
-    obj = _random_object(rng)
+    obj = _random_object(rng, ranges)
     r = obj.circumradius_xy
     half = obj.height / 2
-    platform = float(rng.uniform(-0.40, -0.30))
-    pedestal = 0.0 if rng.random() < 1 / 3 else float(rng.uniform(0.0, 0.025))
+    platform = float(rng.uniform(*ranges.platform_z_m))
+    pedestal = 0.0 if rng.random() < 1 / 3 else float(rng.uniform(*ranges.pedestal_m))
     reach = BED_HALF_M - r - 0.005
     clearance = r + DEFAULT_GEOMETRY.muscle_radius_mm / 1000 + 0.01
     ox, oy = (float(v) for v in rng.uniform(-reach, reach, size=2))
@@ -69,23 +95,51 @@ def random_task(seed: int) -> TaskSpec:
             break
     oz = platform + pedestal + half
     sx, sy = (float(v) for v in rng.uniform(-0.2, 0.2, size=2))
-    sz = oz + HOVER_HEIGHT_M + float(rng.uniform(0.0, 0.01))
+    sz = oz + HOVER_HEIGHT_M + float(rng.uniform(0.0, START_RISE_M))
     task = TaskSpec(
         object=obj,
         object_position=(ox, oy, oz),
         target_position=(tx, ty, platform + half),
         start_position=(sx, sy, sz),
         seed=seed,
+        pneumatics=pneumatics,
     )
     task.validate()
     return task
 
 
+def failure_cause(reason: str) -> str:
+    """Group reasons: drop the numbers so that equal causes count together."""
+    return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
+
+
+class _PeakForces:
+    """Per-jaw peak force over an episode, fed by the runner's ``on_step``."""
+
+    def __init__(self) -> None:
+        self.peaks = [0.0, 0.0, 0.0]
+
+    def __call__(self, step: StepRecord) -> None:
+        self.peaks = [max(p, f) for p, f in zip(self.peaks, step.jaw_forces, strict=True)]
+
+
 _CONTROLLER: Any = None
 
 
-def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any]:
-    """One episode of ``task`` with the shipped controller; returns its JSON summary."""
+def run_seed_episode(
+    seed: int,
+    ranges: SweepRanges = DEFAULT_RANGES,
+    *,
+    pneumatics: bool = True,
+    max_time_s: float = 120.0,
+    stop: StopFlag | None = None,
+) -> dict[str, Any]:
+    """One episode of ``random_task(seed)`` with the shipped controller, as a record.
+
+    The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
+    ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
+    peak_forces_n, final_object_position, calibration`` (the sim's profile ids).
+    """
     import asyncio
 
     from controllers import GrasperController
@@ -95,68 +149,35 @@ def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any
     global _CONTROLLER
     if _CONTROLLER is None:
         _CONTROLLER = GrasperController.load()
+    task = random_task(seed, ranges, pneumatics=pneumatics)
+    peaks = _PeakForces()
 
     async def episode() -> dict[str, Any]:
         rig = SimRig(task)
         try:
             result = await run_episode(rig, _CONTROLLER, task, max_time_s=max_time_s,
-                                       keep_steps=False)  # fmt: skip
+                                       keep_steps=False, on_step=peaks, stop=stop)  # fmt: skip
+            scene = rig.scene
+            calibration = {"jaw": scene.jaw.profile_id, "muscle": scene.muscle_cal.profile_id}
         finally:
             await rig.close()
-        return result.summary()
-
-    return asyncio.run(episode())
-
-
-def _run_seed(seed: int) -> dict[str, Any]:
-    task = random_task(seed)
-    summary = run_task_episode(task)
-    summary["seed"] = seed
-    summary["task"] = task.to_dict()
-    return summary
-
-
-@dataclass(slots=True)
-class SweepResult:
-    episodes: list[dict[str, Any]]
-    wall_time_s: float
-    workers: int
-    failures: Counter[str] = field(default_factory=Counter)
-
-    @property
-    def success_rate(self) -> float:
-        return sum(e["success"] for e in self.episodes) / max(len(self.episodes), 1)
-
-    def summary(self) -> dict[str, Any]:
+        summary = result.summary()
+        aborted = stop is not None and stop.is_set() and not result.success
+        outcome = "success" if result.success else "aborted" if aborted else "failure"
+        reason = summary["reason"]
         return {
-            "episodes": len(self.episodes),
-            "success_rate": self.success_rate,
-            "failures": dict(self.failures.most_common()),
-            "wall_time_s": round(self.wall_time_s, 2),
-            "workers": self.workers,
-            "mean_sim_time_s": round(
-                sum(e["sim_time_s"] for e in self.episodes) / max(len(self.episodes), 1), 2
-            ),
-            "failed_seeds": [e["seed"] for e in self.episodes if not e["success"]],
+            "seed": seed,
+            "task": task.to_dict(),
+            "outcome": outcome,
+            "success": result.success,
+            "reason": reason,
+            "failure_cause": None if result.success else failure_cause(reason or "unknown"),
+            "sim_time_s": summary["sim_time_s"],
+            "wall_time_s": summary["wall_time_s"],
+            "max_jaw_force_n": summary["max_jaw_force_n"],
+            "peak_forces_n": [round(p, 4) for p in peaks.peaks],
+            "final_object_position": summary["final_object_position"],
+            "calibration": calibration,
         }
 
-
-def _failure_kind(reason: str) -> str:
-    """Group reasons: drop the numbers so that equal causes count together."""
-    return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
-
-
-def run_sweep(n: int, seed: int = 0, workers: int = 2) -> SweepResult:
-    """Run ``n`` random episodes on ``workers`` processes (1: in this process)."""
-    seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
-    start = time.perf_counter()
-    if workers <= 1:
-        episodes = [_run_seed(s) for s in seeds]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            episodes = list(pool.map(_run_seed, seeds, chunksize=max(1, n // (4 * workers))))
-    result = SweepResult(episodes, time.perf_counter() - start, max(workers, 1))
-    for e in episodes:
-        if not e["success"]:
-            result.failures[_failure_kind(e["reason"] or "unknown")] += 1
-    return result
+    return asyncio.run(episode())

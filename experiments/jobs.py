@@ -1,0 +1,74 @@
+"""One episode of an experiment as a unit of work, and what every engine's worker runs.
+
+A job carries everything its episode depends on (index, task seed, ranges, pneumatics,
+time limit), so that a worker anywhere, in a local process or on a Ray node, produces
+the same record. ``run_job`` keeps the controller loaded between jobs of one process
+(``sim.sweep``); ``error_record`` stands in for an episode whose worker raised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from experiments.config import ExperimentConfig
+from sim.episode import StopFlag
+from sim.sweep import SweepRanges, random_task, run_seed_episode
+
+_STOP: StopFlag | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeJob:
+    index: int
+    seed: int
+    ranges: SweepRanges
+    pneumatics: bool
+    max_time_s: float
+    attempt: int = 1
+
+    def retry(self) -> EpisodeJob:
+        return EpisodeJob(
+            self.index, self.seed, self.ranges, self.pneumatics, self.max_time_s, self.attempt + 1
+        )
+
+
+def jobs_for(
+    config: ExperimentConfig, skip: set[int] | frozenset[int] = frozenset()
+) -> list[EpisodeJob]:
+    """The jobs of ``config``'s episodes, without the indices in ``skip`` (already stored)."""
+    return [
+        EpisodeJob(i, seed, config.ranges, config.pneumatics, config.max_time_s)
+        for i, seed in enumerate(config.seeds())
+        if i not in skip
+    ]
+
+
+def set_stop_flag(flag: StopFlag | None) -> None:
+    """Worker initializer: episodes of this process end at their next step once it is set."""
+    global _STOP
+    _STOP = flag
+
+
+def run_job(job: EpisodeJob) -> dict[str, Any]:
+    record = run_seed_episode(
+        job.seed, job.ranges, pneumatics=job.pneumatics, max_time_s=job.max_time_s, stop=_STOP
+    )
+    record["index"] = job.index
+    record["attempts"] = job.attempt
+    return record
+
+
+def error_record(job: EpisodeJob, message: str) -> dict[str, Any]:
+    """The record of an episode that raised instead of finishing (kept, outcome ``error``)."""
+    task = random_task(job.seed, job.ranges, pneumatics=job.pneumatics)
+    return {
+        "index": job.index,
+        "seed": job.seed,
+        "task": task.to_dict(),
+        "outcome": "error",
+        "success": False,
+        "reason": message,
+        "failure_cause": message.split(":")[0],
+        "attempts": job.attempt,
+    }

@@ -1,0 +1,110 @@
+"""The ``ray`` engine: the same jobs as Ray tasks, locally or on an existing cluster.
+
+Without an address (nor ``RAY_ADDRESS``) it starts a private local instance for the run,
+``ray.init(address="local", num_cpus=workers, include_dashboard=False)``, and shuts it
+down afterwards; with one it joins that cluster (``host:port`` of its head, or
+``ray://host:10001`` with Ray's client extras) after checking, within
+``CONNECT_TIMEOUT_S``, that the address answers. Ray reuses worker processes, so each
+loads PyBullet and the controller once. Records stream back as tasks finish
+(``ray.wait``). A task whose worker or node is lost is submitted again, up to
+``MAX_ATTEMPTS`` runs in all, and its record carries the number of attempts.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from collections.abc import Callable, Sequence
+from typing import Any
+from urllib.parse import urlsplit
+
+from experiments.errors import EngineUnavailable, InvalidExperiment
+from experiments.jobs import EpisodeJob, error_record, run_job
+
+POLL_S = 0.25
+CONNECT_TIMEOUT_S = 5.0
+MAX_ATTEMPTS = 3
+RecordSink = Callable[[dict[str, Any]], None]
+
+
+def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """Raise ``EngineUnavailable`` unless a TCP connection to ``address`` opens in time."""
+    parts = urlsplit(address if "://" in address else f"ray://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise InvalidExperiment("address", f"must be HOST:PORT or ray://HOST:PORT, got {address!r}")
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise EngineUnavailable(
+            f"cannot reach the Ray cluster at {address} within {timeout_s:g} s: {exc}"
+        ) from None
+
+
+class RayEngine:
+    name = "ray"
+
+    def __init__(self, workers: int, address: str | None = None) -> None:
+        self.workers = workers
+        self.address = address or os.environ.get("RAY_ADDRESS") or None
+
+    def _init(self) -> Any:
+        try:
+            import ray
+        except ImportError as exc:
+            raise EngineUnavailable(f"the ray engine needs Ray installed: {exc}") from None
+        if self.address:
+            check_reachable(self.address)
+            ray.init(address=self.address, log_to_driver=False)
+        else:
+            ray.init(
+                address="local",
+                num_cpus=self.workers,
+                include_dashboard=False,
+                log_to_driver=False,
+            )
+        return ray
+
+    def run(
+        self, jobs: Sequence[EpisodeJob], on_record: RecordSink, should_stop: Callable[[], bool]
+    ) -> bool:
+        """Run ``jobs``; return ``False`` if ``should_stop`` cut the run short."""
+        if not jobs:
+            return True
+        ray = self._init()
+        from ray.exceptions import (
+            NodeDiedError,
+            ObjectLostError,
+            RayTaskError,
+            WorkerCrashedError,
+        )
+
+        task = ray.remote(num_cpus=1, max_retries=0)(run_job)
+        in_flight: dict[Any, EpisodeJob] = {task.remote(job): job for job in jobs}
+        try:
+            while in_flight:
+                ready, _ = ray.wait(list(in_flight), num_returns=1, timeout=POLL_S)
+                for ref in ready:
+                    job = in_flight.pop(ref)
+                    try:
+                        on_record(ray.get(ref))
+                    except (WorkerCrashedError, NodeDiedError, ObjectLostError) as exc:
+                        if job.attempt < MAX_ATTEMPTS:
+                            in_flight[task.remote(job.retry())] = job.retry()
+                        else:
+                            message = f"worker lost {job.attempt} times: {type(exc).__name__}"
+                            on_record(error_record(job, message))
+                    except RayTaskError as exc:
+                        cause = exc.cause if exc.cause is not None else exc
+                        on_record(error_record(job, f"{type(cause).__name__}: {cause}"))
+                if in_flight and should_stop():
+                    for ref in in_flight:
+                        ray.cancel(ref, force=True)
+                    return False
+            return True
+        finally:
+            ray.shutdown()
