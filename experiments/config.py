@@ -4,7 +4,8 @@
 a stored row); it raises ``InvalidExperiment`` naming the field. The ranges are checked
 against what the simulated rig accepts, so that every task the sweep draws validates:
 masses in (0, 5] kg, friction in [0, 2], the lowest target inside the gantry's reach and
-the highest start (platform + pedestal + the tallest object + hover + 1 cm) below z = 0.
+the highest start (platform + pedestal + half the tallest object + hover + 1 cm) below
+z = 0.
 ``provenance()`` is what is stored beside the configuration: the controller weights'
 sha256, the calibration profiles the simulation uses, and the software version.
 """
@@ -59,13 +60,13 @@ def _ranges(data: Any) -> SweepRanges:
         raise InvalidExperiment("ranges", f"unknown ranges: {', '.join(sorted(unknown))}")
     d = DEFAULT_RANGES
     ws = DEFAULT_WORKSPACE
-    top_m = (DEFAULT_RANGE.max_height_mm - 1.0) / 1000
+    top_half_m = (DEFAULT_RANGE.max_height_mm - 1.0) / 2000
     bottom_m = (DEFAULT_RANGE.min_height_mm + 1.0) / 1000
     platform = _span(
         "platform_z_m", data.get("platform_z_m", d.platform_z_m), ws.lower[2] - bottom_m / 2, 0.0
     )
     pedestal = _span("pedestal_m", data.get("pedestal_m", d.pedestal_m), 0.0, 0.1)
-    highest = platform[1] + pedestal[1] + top_m + HOVER_HEIGHT_M + START_RISE_M
+    highest = platform[1] + pedestal[1] + top_half_m + HOVER_HEIGHT_M + START_RISE_M
     if highest > ws.upper[2]:
         raise InvalidExperiment(
             "ranges.platform_z_m",

@@ -29,6 +29,9 @@ class LocalEngine:
         self.workers = workers
         self.address: str | None = None
 
+    def preflight(self) -> None:
+        """Nothing to check: processes on this machine are always available."""
+
     def run(
         self, jobs: Sequence[EpisodeJob], on_record: RecordSink, should_stop: Callable[[], bool]
     ) -> bool:

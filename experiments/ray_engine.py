@@ -52,13 +52,20 @@ class RayEngine:
         self.workers = workers
         self.address = address or os.environ.get("RAY_ADDRESS") or None
 
-    def _init(self) -> Any:
+    def preflight(self) -> None:
+        """Fail fast (``EngineUnavailable``) when Ray is missing or the address is unreachable."""
         try:
-            import ray
+            import ray  # noqa: F401
         except ImportError as exc:
             raise EngineUnavailable(f"the ray engine needs Ray installed: {exc}") from None
         if self.address:
             check_reachable(self.address)
+
+    def _init(self) -> Any:
+        self.preflight()
+        import ray
+
+        if self.address:
             ray.init(address=self.address, log_to_driver=False)
         else:
             ray.init(

@@ -32,6 +32,8 @@ class Engine(Protocol):
     workers: int
     address: str | None
 
+    def preflight(self) -> None: ...
+
     def run(
         self,
         jobs: list[EpisodeJob],
@@ -118,14 +120,18 @@ def run_experiment(
     engine: Engine,
     *,
     on_progress: Callable[[Progress], None] | None = None,
-    should_stop: Callable[[], bool] | None = None,
+    should_stop: Callable[[], str | None] | None = None,
 ) -> ExperimentRow:
-    """Run the missing episodes of ``experiment_id`` on ``engine`` in this process."""
+    """Run the missing episodes of ``experiment_id`` on ``engine`` in this process.
+
+    ``should_stop`` returns why to stop (or ``None``); it is polled while episodes run.
+    """
     store.claim(experiment_id, engine=engine.name, workers=engine.workers, address=engine.address)
     row = store.get(experiment_id)
     n = row.config.episodes
     progress = Progress(n, row.done, row.successes, row.done, time.monotonic())
     last_check = [0.0, False]
+    stopped_because: list[str] = []
 
     def on_record(record: dict[str, Any]) -> None:
         if record["outcome"] == "aborted":
@@ -137,7 +143,9 @@ def run_experiment(
             on_progress(progress)
 
     def stop() -> bool:
-        if should_stop is not None and should_stop():
+        why = should_stop() if should_stop is not None else None
+        if why is not None:
+            stopped_because.append(why)
             return True
         now = time.monotonic()
         if now - float(last_check[0]) >= ABORT_CHECK_S:
@@ -157,9 +165,8 @@ def run_experiment(
     if completed:
         store.finish(experiment_id, "finished")
     else:
-        store.finish(
-            experiment_id, "aborted", f"aborted on request; {_kept(store, experiment_id, n)}"
-        )
+        why = stopped_because[0] if stopped_because else "aborted on request"
+        store.finish(experiment_id, "aborted", f"{why}; {_kept(store, experiment_id, n)}")
     return store.get(experiment_id)
 
 

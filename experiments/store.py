@@ -263,6 +263,33 @@ class ExperimentStore:
         ).fetchone()
         return [{**dict(r), "task": json.loads(r["task"])} for r in rows], int(total)
 
+    def failures(self, experiment_id: int) -> dict[str, int]:
+        """Episodes that did not succeed, counted by cause, most frequent first."""
+        rows = self.conn.execute(
+            "SELECT COALESCE(failure_cause, outcome), COUNT(*) AS n FROM experiment_episodes"
+            " WHERE experiment_id = ? AND outcome != 'success' GROUP BY 1 ORDER BY n DESC, 1",
+            (experiment_id,),
+        )
+        return {str(r[0]): int(r[1]) for r in rows}
+
+    def outcomes(self, experiment_id: int) -> list[dict[str, Any]]:
+        """Index, seed, success and failure cause of every stored episode, by index."""
+        rows = self.conn.execute(
+            "SELECT idx, seed, outcome, failure_cause FROM experiment_episodes"
+            " WHERE experiment_id = ? ORDER BY idx",
+            (experiment_id,),
+        )
+        return [
+            {
+                "index": r[0],
+                "seed": r[1],
+                "success": r[2] == "success",
+                "outcome": r[2],
+                "failure_cause": r[3],
+            }
+            for r in rows
+        ]
+
     def finish(self, experiment_id: int, status: str, reason: str | None = None) -> None:
         with self.conn:
             self.conn.execute(

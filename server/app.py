@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 from server import http_errors
-from server.routers import health, rig, stream, trials
+from server.routers import experiments, health, rig, stream, trials
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
 
@@ -40,7 +40,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     http_errors.install(app)
-    for module in (trials, stream, rig, health):
+    for module in (trials, stream, rig, health, experiments):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
 

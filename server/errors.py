@@ -6,7 +6,10 @@
     ├── TrialNotFound      404  no trial with that id
     ├── RigBusy            409  the rig runs another trial (its id is in the body)
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
-    └── InvalidTrial       422  a request that validates as JSON but not as a task
+    ├── InvalidTrial       422  a request that validates as JSON but not as a task
+    │   └── InvalidExperimentRequest  422  ... but not as an experiment
+    ├── ExperimentMissing  404  no experiment with that id
+    └── ExperimentBusy     409  another experiment runs, or this one cannot do that now
 
 Device failures during a trial are ``devices.errors.DeviceError``; they end the trial as
 ``failed`` with the error as its reason rather than surfacing as HTTP errors.
@@ -52,3 +55,17 @@ class InvalidTrial(ServerError):
         super().__init__(f"{field}: {reason}", field=field, reason=reason)
         self.field = field
         self.reason = reason
+
+
+class InvalidExperimentRequest(InvalidTrial):
+    pass
+
+
+class ExperimentMissing(ServerError):
+    status_code = 404
+    code = "experiment_not_found"
+
+
+class ExperimentBusy(ServerError):
+    status_code = 409
+    code = "experiment_busy"

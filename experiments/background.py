@@ -1,0 +1,111 @@
+"""Experiments a long-lived process (the server) runs in the background, one at a time.
+
+Each run is a child process (``experiments.run_process``) that writes its episodes to the
+database itself; this object only launches, reaps and asks to abort. A run that dies
+before it could record anything is marked ``failed`` with the tail of its output. The
+local engine's workers are capped at this machine's CPU count, so that a request cannot
+oversubscribe the host that also runs the rigs.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+from pathlib import Path
+from typing import IO
+
+from experiments.config import ExperimentConfig
+from experiments.errors import ExperimentConflict, InvalidExperiment
+from experiments.runner import Engine, create_experiment, make_engine, reopen_experiment
+from experiments.store import ExperimentStore
+
+LOG_TAIL = 2000
+
+
+class BackgroundRuns:
+    def __init__(self, db: Path | str, max_workers: int | None = None) -> None:
+        self.db = Path(db)
+        self.store = ExperimentStore(self.db)
+        self.max_workers = max_workers or os.cpu_count() or 1
+        self._runs: dict[int, tuple[subprocess.Popen[bytes], IO[bytes]]] = {}
+        self._lock = threading.Lock()
+
+    def _engine(self, name: str, workers: int, address: str | None) -> Engine:
+        engine = make_engine(name, workers, address)
+        if engine.name == "local" and workers > self.max_workers:
+            raise InvalidExperiment(
+                "workers", f"this server has {self.max_workers} CPUs: at most {self.max_workers}"
+            )
+        return engine
+
+    def _admit(self) -> None:
+        self.reap()
+        if self._runs:
+            running = next(iter(self._runs))
+            raise ExperimentConflict(
+                f"experiment {running} is running on this server (one at a time): abort it or"
+                " wait for it to finish"
+            )
+
+    def start(
+        self, config: ExperimentConfig, engine: str, workers: int, address: str | None
+    ) -> int:
+        chosen = self._engine(engine, workers, address)
+        chosen.preflight()
+        with self._lock:
+            self._admit()
+            experiment_id = create_experiment(self.store, config, chosen)
+            self._launch(experiment_id, chosen)
+        return experiment_id
+
+    def resume(self, experiment_id: int) -> int:
+        row = self.store.get(experiment_id)
+        chosen = self._engine(row.engine, min(row.workers, self.max_workers), row.address)
+        with self._lock:
+            self._admit()
+            reopen_experiment(self.store, experiment_id)
+            self._launch(experiment_id, chosen)
+        return experiment_id
+
+    def _launch(self, experiment_id: int, engine: Engine) -> None:
+        log = tempfile.TemporaryFile()  # noqa: SIM115  (closed by reap)
+        address = ["--address", engine.address] if engine.address else []
+        command = [
+            sys.executable, "-m", "experiments.run_process", "--db", str(self.db),
+            "--id", str(experiment_id), "--engine", engine.name,
+            "--workers", str(engine.workers), *address, "--parent", str(os.getpid()),
+        ]  # fmt: skip
+        proc = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+        self._runs[experiment_id] = (proc, log)
+
+    def reap(self) -> None:
+        """Forget finished runs; mark one that died without ending its experiment failed."""
+        for experiment_id, (proc, log) in list(self._runs.items()):
+            code = proc.poll()
+            if code is None:
+                continue
+            del self._runs[experiment_id]
+            log.seek(0)
+            tail = log.read().decode(errors="replace")[-LOG_TAIL:].strip()
+            log.close()
+            if self.store.get(experiment_id).status == "running":
+                self.store.finish(
+                    experiment_id, "failed", f"its runner exited with status {code}: {tail}"
+                )
+
+    def running(self) -> list[int]:
+        self.reap()
+        return list(self._runs)
+
+    def abort(self, experiment_id: int) -> None:
+        """Ask the experiment's runner, in whichever process, to stop after this step."""
+        if self.store.get(experiment_id).status == "running":
+            self.store.request_abort(experiment_id)
+
+    def close(self) -> None:
+        for experiment_id in list(self._runs):
+            self.store.request_abort(experiment_id)
+        self.store.close()
