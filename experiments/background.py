@@ -30,7 +30,7 @@ class BackgroundRuns:
         self.db = Path(db)
         self.store = ExperimentStore(self.db)
         self.max_workers = max_workers or os.cpu_count() or 1
-        self._runs: dict[int, tuple[subprocess.Popen[bytes], IO[bytes]]] = {}
+        self._runs: list[tuple[int, subprocess.Popen[bytes], IO[bytes]]] = []
         self._lock = threading.Lock()
 
     def _engine(self, name: str, workers: int, address: str | None) -> Engine:
@@ -42,9 +42,8 @@ class BackgroundRuns:
         return engine
 
     def _admit(self) -> None:
-        self.reap()
-        if self._runs:
-            running = next(iter(self._runs))
+        running = next(iter(self.running()), None)
+        if running is not None:
             raise ExperimentConflict(
                 f"experiment {running} is running on this server (one at a time): abort it or"
                 " wait for it to finish"
@@ -79,15 +78,16 @@ class BackgroundRuns:
             "--workers", str(engine.workers), *address, "--parent", str(os.getpid()),
         ]  # fmt: skip
         proc = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
-        self._runs[experiment_id] = (proc, log)
+        self._runs.append((experiment_id, proc, log))
 
     def reap(self) -> None:
         """Forget finished runs; mark one that died without ending its experiment failed."""
-        for experiment_id, (proc, log) in list(self._runs.items()):
+        for run in list(self._runs):
+            experiment_id, proc, log = run
             code = proc.poll()
             if code is None:
                 continue
-            del self._runs[experiment_id]
+            self._runs.remove(run)
             log.seek(0)
             tail = log.read().decode(errors="replace")[-LOG_TAIL:].strip()
             log.close()
@@ -97,15 +97,11 @@ class BackgroundRuns:
                 )
 
     def running(self) -> list[int]:
+        """Experiments of this server still running (a runner may outlive its last write)."""
         self.reap()
-        return list(self._runs)
+        return [i for i, _, _ in self._runs if self.store.get(i).status == "running"]
 
     def abort(self, experiment_id: int) -> None:
         """Ask the experiment's runner, in whichever process, to stop after this step."""
         if self.store.get(experiment_id).status == "running":
             self.store.request_abort(experiment_id)
-
-    def close(self) -> None:
-        for experiment_id in list(self._runs):
-            self.store.request_abort(experiment_id)
-        self.store.close()

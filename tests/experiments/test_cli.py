@@ -1,0 +1,120 @@
+"""``grasper experiment`` as a script sees it: JSON, exit codes, a crash, resume, exports."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pyarrow.parquet as pq
+import pytest
+
+from harness.server_process import free_port
+from sim.sweep import episode_seeds
+
+ROOT = Path(__file__).resolve().parents[2]
+GRASPER = str(Path(sys.executable).parent / "grasper")
+
+
+def _grasper(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [GRASPER, "experiment", *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout
+    )
+
+
+def _json(*args: str) -> Any:
+    done = _grasper(*args, "--json")
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "message"),
+    [
+        (("--n", "-5"), 2, "episodes: must be within [1, 1000000], got -5"),
+        (("--n", "5", "--friction", "0.5", "9"), 2, "ranges.friction: [0.5, 9.0] is outside"),
+        (("--n", "5", "--workers", "0"), 2, "workers: must be an integer within [1, 256]"),
+        (
+            ("--n", "5", "--engine", "ray", "--address", "127.0.0.1:{port}"),
+            1,
+            "cannot reach the Ray cluster at 127.0.0.1:",
+        ),
+    ],
+)
+def test_bad_input_is_refused_and_nothing_is_stored(
+    tmp_path: Path, args: tuple[str, ...], code: int, message: str
+) -> None:
+    db = tmp_path / "log.sqlite"
+    args = tuple(a.format(port=free_port()) for a in args)
+    done = _grasper("run", *args, "--db", str(db), timeout=60)
+    assert done.returncode == code, done.stderr
+    assert message in done.stderr
+    assert _json("list", "--db", str(db))["total"] == 0
+
+
+def test_unknown_experiment_is_a_clear_error(tmp_path: Path) -> None:
+    done = _grasper("show", "7", "--db", str(tmp_path / "log.sqlite"))
+    assert done.returncode == 2 and "no experiment with id 7" in done.stderr
+
+
+@pytest.mark.slow
+def test_run_json_then_list_show_and_export(tmp_path: Path) -> None:
+    db = str(tmp_path / "log.sqlite")
+    out = _json("run", "--n", "3", "--seed", "9", "--max-time", "6", "--workers", "2", "--db", db)
+    summary, episodes = out["summary"], out["episodes"]
+    assert summary["status"] == "finished" and summary["episodes_done"] == 3
+    assert [e["seed"] for e in episodes] == episode_seeds(9, 3)
+    assert all(e["success"] is False and e["failure_cause"] for e in episodes)
+    assert sum(summary["failures"].values()) == 3
+    assert _json("list", "--db", db)["items"][0]["id"] == summary["id"]
+    assert _json("show", str(summary["id"]), "--db", db)["episodes"] == episodes
+    csv_path, parquet_path = tmp_path / "e.csv", tmp_path / "e.parquet"
+    for fmt, path in (("csv", csv_path), ("parquet", parquet_path)):
+        done = _grasper("export", str(summary["id"]), "--format", fmt, "-o", str(path), "--db", db)
+        assert done.returncode == 0, done.stderr
+    with csv_path.open() as f:
+        assert [int(r["seed"]) for r in csv.DictReader(f)] == episode_seeds(9, 3)
+    assert pq.read_table(parquet_path).column("seed").to_pylist() == episode_seeds(9, 3)
+    done = _grasper("export", str(summary["id"]), "--format", "xlsx", "--db", db)
+    assert done.returncode == 2 and "--format must be csv or parquet" in done.stderr
+
+
+def _stored(db: Path) -> int:
+    try:
+        with sqlite3.connect(db) as conn:
+            return int(conn.execute("SELECT COUNT(*) FROM experiment_episodes").fetchone()[0])
+    except sqlite3.OperationalError:
+        return 0
+
+
+@pytest.mark.slow
+def test_a_killed_run_keeps_its_episodes_and_resumes(tmp_path: Path) -> None:
+    db = tmp_path / "log.sqlite"
+    args = ("run", "--n", "4", "--seed", "3", "--max-time", "20", "--workers", "1")
+    proc = subprocess.Popen(
+        [GRASPER, "experiment", *args, "--db", str(db)], cwd=ROOT, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    deadline = time.monotonic() + 240
+    while _stored(db) < 1 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    kept = _json("show", "1", "--db", str(db))
+    assert kept["summary"]["status"] == "interrupted"
+    done = kept["summary"]["episodes_done"]
+    assert 1 <= done < 4
+    assert f"the {done} episodes it finished are kept" in kept["summary"]["reason"]
+    resumed = _json("resume", "1", "--db", str(db))
+    assert resumed["summary"]["status"] == "finished"
+    assert [e["seed"] for e in resumed["episodes"]] == episode_seeds(3, 4)
+    assert resumed["episodes"][:done] == kept["episodes"]
+    again = _grasper("resume", "1", "--db", str(db))
+    assert again.returncode == 2 and "nothing to resume" in again.stderr
