@@ -53,8 +53,11 @@ DEFAULT_RANGES = SweepRanges()
 
 
 def episode_seeds(seed: int, n: int) -> list[int]:
-    """The task seed of each of the ``n`` episodes of a sweep seeded ``seed``."""
-    return [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
+    """The task seed of each of the ``n`` episodes of a sweep seeded ``seed``.
+
+    31 bits, so that any episode replays as a trial (whose seed is a signed 32-bit int).
+    """
+    return [int(s.generate_state(1)[0]) >> 1 for s in np.random.SeedSequence(seed).spawn(n)]
 
 
 def _random_object(rng: np.random.Generator, ranges: SweepRanges) -> ObjectSpec:
