@@ -75,8 +75,9 @@ def main() -> None:
     }
     stored = _stored_run(config, 2)
     for name, r in runs.items():
-        print(f"{name:9} {r['episodes']} episodes in {r['wall_s']:6.1f} s ="
-              f" {r['episodes'] / r['wall_s']:.3f} episodes/s (first after {r['first_s']:.1f} s)")  # fmt: skip
+        rate = r["episodes"] / r["wall_s"]
+        print(f"{name:9} {r['episodes']} episodes in {r['wall_s']:6.1f} s = {rate:.3f}"
+              f" episodes/s (first after {r['first_s']:.1f} s)")  # fmt: skip
     local1, local2, ray2 = (runs[k]["wall_s"] for k in ("local x1", "local x2", "ray x2"))
     print(f"scaling 1 -> 2 local workers: {local1 / local2:.2f}x")
     ray_startup = runs["ray x2"]["first_s"] - runs["local x2"]["first_s"]

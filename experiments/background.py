@@ -33,9 +33,10 @@ class BackgroundRuns:
         self._runs: list[tuple[int, subprocess.Popen[bytes], IO[bytes]]] = []
         self._lock = threading.Lock()
 
-    def _engine(self, name: str, workers: int, address: str | None) -> Engine:
+    def engine(self, name: str, workers: int, address: str | None) -> Engine:
+        """The engine of a request; a run on this machine gets at most its CPU count."""
         engine = make_engine(name, workers, address)
-        if engine.name == "local" and workers > self.max_workers:
+        if engine.address is None and workers > self.max_workers:
             raise InvalidExperiment(
                 "workers", f"this server has {self.max_workers} CPUs: at most {self.max_workers}"
             )
@@ -49,20 +50,18 @@ class BackgroundRuns:
                 " wait for it to finish"
             )
 
-    def start(
-        self, config: ExperimentConfig, engine: str, workers: int, address: str | None
-    ) -> int:
-        chosen = self._engine(engine, workers, address)
-        chosen.preflight()
+    def start(self, config: ExperimentConfig, engine: Engine) -> int:
+        """Record and launch an experiment (``engine.preflight()`` is the caller's, as it
+        may wait for a network)."""
         with self._lock:
             self._admit()
-            experiment_id = create_experiment(self.store, config, chosen)
-            self._launch(experiment_id, chosen)
+            experiment_id = create_experiment(self.store, config, engine)
+            self._launch(experiment_id, engine)
         return experiment_id
 
     def resume(self, experiment_id: int) -> int:
         row = self.store.get(experiment_id)
-        chosen = self._engine(row.engine, min(row.workers, self.max_workers), row.address)
+        chosen = self.engine(row.engine, min(row.workers, self.max_workers), row.address)
         with self._lock:
             self._admit()
             reopen_experiment(self.store, experiment_id)

@@ -8,6 +8,9 @@ the same record. ``run_job`` keeps the controller loaded between jobs of one pro
 
 from __future__ import annotations
 
+import os
+import threading
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,6 +19,7 @@ from sim.episode import StopFlag
 from sim.sweep import SweepRanges, random_task, run_seed_episode
 
 _STOP: StopFlag | None = None
+PARENT_CHECK_S = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,10 +48,18 @@ def jobs_for(
     ]
 
 
-def set_stop_flag(flag: StopFlag | None) -> None:
-    """Worker initializer: episodes of this process end at their next step once it is set."""
+def init_worker(flag: StopFlag, parent_pid: int) -> None:
+    """Local worker initializer: episodes end at their next step once ``flag`` is set, and
+    the process exits when its parent is gone (a killed runner leaves no workers behind)."""
     global _STOP
     _STOP = flag
+
+    def exit_with_parent() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=exit_with_parent, name="exit-with-parent", daemon=True).start()
 
 
 def run_job(job: EpisodeJob) -> dict[str, Any]:

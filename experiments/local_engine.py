@@ -9,6 +9,7 @@ that dies breaks the pool: the run stops with ``EngineUnavailable``, keeping wha
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -16,7 +17,7 @@ from multiprocessing import get_context
 from typing import Any
 
 from experiments.errors import EngineUnavailable
-from experiments.jobs import EpisodeJob, error_record, run_job, set_stop_flag
+from experiments.jobs import EpisodeJob, error_record, init_worker, run_job
 
 POLL_S = 0.25
 RecordSink = Callable[[dict[str, Any]], None]
@@ -43,8 +44,8 @@ class LocalEngine:
         pool = ProcessPoolExecutor(
             max_workers=min(self.workers, len(jobs)),
             mp_context=ctx,
-            initializer=set_stop_flag,
-            initargs=(stop,),
+            initializer=init_worker,
+            initargs=(stop, os.getpid()),
         )
         try:
             pending: dict[Future[dict[str, Any]], EpisodeJob] = {

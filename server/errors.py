@@ -9,7 +9,8 @@
     ├── InvalidTrial       422  a request that validates as JSON but not as a task
     │   └── InvalidExperimentRequest  422  ... but not as an experiment
     ├── ExperimentMissing  404  no experiment with that id
-    └── ExperimentBusy     409  another experiment runs, or this one cannot do that now
+    ├── ExperimentBusy     409  another experiment runs, or this one cannot do that now
+    └── ExperimentEngineUnavailable  409  Ray is not reachable at the address given
 
 Device failures during a trial are ``devices.errors.DeviceError``; they end the trial as
 ``failed`` with the error as its reason rather than surfacing as HTTP errors.
@@ -69,3 +70,8 @@ class ExperimentMissing(ServerError):
 class ExperimentBusy(ServerError):
     status_code = 409
     code = "experiment_busy"
+
+
+class ExperimentEngineUnavailable(ServerError):
+    status_code = 409
+    code = "engine_unavailable"

@@ -22,12 +22,17 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from experiments import ExperimentConfig, ExperimentError, ExperimentStore
 from experiments.background import BackgroundRuns
-from experiments.errors import ExperimentConflict, ExperimentNotFound, InvalidExperiment
+from experiments.errors import EngineUnavailable, ExperimentNotFound, InvalidExperiment
 from experiments.export import csv_chunks
 from experiments.store import FINAL_STATUSES
 from server.auth import websocket_access
 from server.deps import MUTATION
-from server.errors import ExperimentBusy, ExperimentMissing, InvalidExperimentRequest
+from server.errors import (
+    ExperimentBusy,
+    ExperimentEngineUnavailable,
+    ExperimentMissing,
+    InvalidExperimentRequest,
+)
 from server.models import ErrorOut
 
 router = APIRouter(tags=["experiments"])
@@ -111,8 +116,8 @@ def _mapped(exc: ExperimentError) -> Exception:
         return InvalidExperimentRequest(exc.field, exc.reason)
     if isinstance(exc, ExperimentNotFound):
         return ExperimentMissing(str(exc), experiment_id=exc.experiment_id)
-    if isinstance(exc, ExperimentConflict):
-        return ExperimentBusy(str(exc))
+    if isinstance(exc, EngineUnavailable):
+        return ExperimentEngineUnavailable(str(exc))
     return ExperimentBusy(str(exc))
 
 
@@ -124,7 +129,9 @@ async def create_experiment(body: ExperimentRequest, request: Request) -> Experi
     spec = body.model_dump(include={"episodes", "seed", "ranges", "pneumatics", "max_time_s"})
     try:
         config = ExperimentConfig.from_dict(spec)
-        experiment_id = runs.start(config, body.engine, body.workers, body.address)
+        engine = runs.engine(body.engine, body.workers, body.address)
+        await asyncio.to_thread(engine.preflight)
+        experiment_id = runs.start(config, engine)
     except ExperimentError as exc:
         raise _mapped(exc) from None
     return _out(runs, experiment_id)
