@@ -4,7 +4,8 @@ Without an address (nor ``RAY_ADDRESS``) it starts a private local instance for 
 ``ray.init(address="local", num_cpus=workers, include_dashboard=False)``, and shuts it
 down afterwards; with one it joins that cluster (``host:port`` of its head, or
 ``ray://host:10001`` with Ray's client extras) after checking, within
-``CONNECT_TIMEOUT_S``, that the address answers. Ray reuses worker processes, so each
+``CONNECT_TIMEOUT_S``, that the address answers (something that answers but is not Ray
+fails after Ray's own connection timeout, about 20 s). Ray reuses worker processes, so each
 loads PyBullet and the controller once. Records stream back as tasks finish
 (``ray.wait``). A task whose worker or node is lost is submitted again, up to
 ``MAX_ATTEMPTS`` runs in all, and its record carries the number of attempts.
@@ -14,7 +15,10 @@ from __future__ import annotations
 
 import os
 import socket
+import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -28,7 +32,8 @@ RecordSink = Callable[[dict[str, Any]], None]
 
 
 def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
-    """Raise ``EngineUnavailable`` unless a TCP connection to ``address`` opens in time."""
+    """Raise ``EngineUnavailable`` unless ``address`` resolves and accepts a TCP connection
+    within ``timeout_s`` in all (the name lookup runs on a thread so that it is bounded too)."""
     parts = urlsplit(address if "://" in address else f"ray://{address}")
     try:
         host, port = parts.hostname, parts.port
@@ -36,13 +41,21 @@ def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
         host, port = None, None
     if not host or port is None:
         raise InvalidExperiment("address", f"must be HOST:PORT or ray://HOST:PORT, got {address!r}")
+    deadline = time.monotonic() + timeout_s
+    lookup = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ray-address")
     try:
-        with socket.create_connection((host, port), timeout=timeout_s):
-            pass
-    except OSError as exc:
+        infos = lookup.submit(socket.getaddrinfo, host, port, type=socket.SOCK_STREAM)
+        family, kind, proto, _, target = infos.result(timeout=timeout_s)[0]
+        with socket.socket(family, kind, proto) as sock:
+            sock.settimeout(max(deadline - time.monotonic(), 0.1))
+            sock.connect(target)
+    except (OSError, ValueError, OverflowError, FutureTimeout) as exc:
+        why = str(exc) or type(exc).__name__
         raise EngineUnavailable(
-            f"cannot reach the Ray cluster at {address} within {timeout_s:g} s: {exc}"
+            f"cannot reach the Ray cluster at {address} within {timeout_s:g} s: {why}"
         ) from None
+    finally:
+        lookup.shutdown(wait=False)
 
 
 class RayEngine:
@@ -66,7 +79,12 @@ class RayEngine:
         import ray
 
         if self.address:
-            ray.init(address=self.address, log_to_driver=False)
+            try:
+                ray.init(address=self.address, log_to_driver=False)
+            except ConnectionError as exc:
+                raise EngineUnavailable(
+                    f"{self.address} answers but is not a Ray cluster head ({exc})"
+                ) from None
         else:
             ray.init(
                 address="local",

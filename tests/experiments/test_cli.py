@@ -6,6 +6,7 @@ import csv
 import json
 import os
 import signal
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -118,3 +119,16 @@ def test_a_killed_run_keeps_its_episodes_and_resumes(tmp_path: Path) -> None:
     assert resumed["episodes"][:done] == kept["episodes"]
     again = _grasper("resume", "1", "--db", str(db))
     assert again.returncode == 2 and "nothing to resume" in again.stderr
+
+
+@pytest.mark.slow
+def test_an_address_that_is_not_ray_fails_the_experiment_clearly(tmp_path: Path) -> None:
+    db = str(tmp_path / "log.sqlite")
+    with socket.create_server(("127.0.0.1", 0)) as listener:  # accepts, never speaks Ray
+        address = f"127.0.0.1:{listener.getsockname()[1]}"
+        done = _grasper("run", "--n", "2", "--engine", "ray", "--address", address, "--db", db)
+    assert done.returncode == 1
+    assert f"{address} answers but is not a Ray cluster head" in done.stderr
+    shown = _json("show", "1", "--db", db)["summary"]
+    assert shown["status"] == "failed" and shown["episodes_done"] == 0
+    assert "the 0 of 2 episodes that finished are kept" in shown["reason"]

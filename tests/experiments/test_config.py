@@ -79,5 +79,7 @@ def test_engine_options_are_checked() -> None:
 def test_an_unreachable_ray_address_fails_within_the_bound() -> None:
     with pytest.raises(EngineUnavailable, match=r"cannot reach the Ray cluster at 127\.0\.0\.1"):
         check_reachable(f"127.0.0.1:{free_port()}", timeout_s=2.0)
+    with pytest.raises(EngineUnavailable, match=r"nosuchhost\.invalid"):
+        check_reachable("nosuchhost.invalid:6379", timeout_s=2.0)
     with pytest.raises(InvalidExperiment, match="HOST:PORT"):
         check_reachable("no-port-here")
