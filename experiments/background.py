@@ -80,7 +80,8 @@ class BackgroundRuns:
         self._runs.append((experiment_id, proc, log))
 
     def reap(self) -> None:
-        """Forget finished runs; mark one that died without ending its experiment failed."""
+        """Forget finished runs; mark one that died without ending its experiment failed
+        (unless a newer run of the same experiment, a resume, owns it now)."""
         for run in list(self._runs):
             experiment_id, proc, log = run
             code = proc.poll()
@@ -90,7 +91,10 @@ class BackgroundRuns:
             log.seek(0)
             tail = log.read().decode(errors="replace")[-LOG_TAIL:].strip()
             log.close()
-            if self.store.get(experiment_id).status == "running":
+            row = self.store.get(experiment_id)
+            newer = any(i == experiment_id for i, _, _ in self._runs)
+            owner = row.runner_pid == proc.pid or (row.runner_pid == os.getpid() and not newer)
+            if row.status == "running" and owner:
                 self.store.finish(
                     experiment_id, "failed", f"its runner exited with status {code}: {tail}"
                 )

@@ -53,6 +53,7 @@ class ExperimentRow:
     done: int
     successes: int
     retried: int
+    runner_pid: int | None
 
     def to_dict(self) -> dict[str, Any]:
         return {

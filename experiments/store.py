@@ -110,6 +110,7 @@ class ExperimentStore:
             done=done,
             successes=successes,
             retried=r["retried"],
+            runner_pid=r["runner_pid"],
         )
 
     def get(self, experiment_id: int) -> ExperimentRow:

@@ -106,7 +106,7 @@ def test_abort_mid_run_keeps_what_finished_and_resume_completes(server: ServerPr
         final = _wait_done(c, experiment["id"], 40)
         if final["status"] == "running":
             final = _progress(server, experiment["id"])[-1]["experiment"]
-        assert final["status"] == "finished" and final["episodes_done"] == 40
+        assert final["status"] == "finished" and final["episodes_done"] == 40, final["reason"]
 
 
 @pytest.mark.parametrize(
