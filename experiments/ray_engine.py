@@ -4,8 +4,9 @@ Without an address (nor ``RAY_ADDRESS``) it starts a private local instance for 
 ``ray.init(address="local", num_cpus=workers, include_dashboard=False)``, and shuts it
 down afterwards; with one it joins that cluster (``host:port`` of its head, or
 ``ray://host:10001`` with Ray's client extras) after checking, within
-``CONNECT_TIMEOUT_S``, that the address answers (something that answers but is not Ray
-fails after Ray's own connection timeout, about 20 s). Ray reuses worker processes, so each
+``CONNECT_TIMEOUT_S``, that the address answers, and within ``PROBE_TIMEOUT_S`` that a
+child process can join it (Ray's own connection may wait without bound on something
+that accepts connections but is not Ray). Ray reuses worker processes, so each
 loads PyBullet and the controller once. Records stream back as tasks finish
 (``ray.wait``). A task whose worker or node is lost is submitted again, up to
 ``MAX_ATTEMPTS`` runs in all, and its record carries the number of attempts.
@@ -15,6 +16,8 @@ from __future__ import annotations
 
 import os
 import socket
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -27,6 +30,7 @@ from experiments.jobs import EpisodeJob, error_record, run_job
 
 POLL_S = 0.25
 CONNECT_TIMEOUT_S = 5.0
+PROBE_TIMEOUT_S = 30.0
 MAX_ATTEMPTS = 3
 RecordSink = Callable[[dict[str, Any]], None]
 
@@ -58,6 +62,23 @@ def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
         lookup.shutdown(wait=False)
 
 
+def probe_cluster(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+    """Join and leave ``address`` in a child process killed after ``timeout_s``: Ray's own
+    connection can wait without bound on something that accepts but is not Ray."""
+    code = f"import ray; ray.init(address={address!r}, log_to_driver=False); ray.shutdown()"
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout_s
+        )
+    except subprocess.TimeoutExpired:
+        raise EngineUnavailable(
+            f"{address} answers but no Ray cluster joined within {timeout_s:g} s"
+        ) from None
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise EngineUnavailable(f"{address} answers but is not a Ray cluster head: {last}")
+
+
 class RayEngine:
     name = "ray"
 
@@ -79,12 +100,8 @@ class RayEngine:
         import ray
 
         if self.address:
-            try:
-                ray.init(address=self.address, log_to_driver=False)
-            except ConnectionError as exc:
-                raise EngineUnavailable(
-                    f"{self.address} answers but is not a Ray cluster head ({exc})"
-                ) from None
+            probe_cluster(self.address)
+            ray.init(address=self.address, log_to_driver=False)
         else:
             ray.init(
                 address="local",

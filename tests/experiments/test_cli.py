@@ -128,7 +128,7 @@ def test_an_address_that_is_not_ray_fails_the_experiment_clearly(tmp_path: Path)
         address = f"127.0.0.1:{listener.getsockname()[1]}"
         done = _grasper("run", "--n", "2", "--engine", "ray", "--address", address, "--db", db)
     assert done.returncode == 1
-    assert f"{address} answers but is not a Ray cluster head" in done.stderr
+    assert f"{address} answers but no Ray cluster joined within 30 s" in done.stderr
     shown = _json("show", "1", "--db", db)["summary"]
     assert shown["status"] == "failed" and shown["episodes_done"] == 0
     assert "the 0 of 2 episodes that finished are kept" in shown["reason"]
