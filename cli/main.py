@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from cli import calibrate, devices
+from cli import calibrate, devices, experiment
 from cli.serve import serve
 from cli.sim import sim
 from cli.train import train
@@ -25,3 +25,4 @@ app.command()(sim)
 app.command()(train)
 devices.register(app)
 app.add_typer(calibrate.app, name="calibrate")
+app.add_typer(experiment.app, name="experiment")

@@ -78,14 +78,14 @@ def _sweep(
     plot: Path | None,
 ) -> None:
     """One sweep per mode on the same tasks; JSON: the summary (several modes: by name)."""
-    from sim.sweep import run_sweep
+    from experiments.sweep import run_sweep
 
     results = {
         m.name: run_sweep(n, seed=seed, workers=workers, grasp_mode=m, harm=harm) for m in modes
     }
     summaries = {name: r.summary() for name, r in results.items()}
     if plot is not None:
-        from sim.mode_plot import plot_modes
+        from experiments.mode_plot import plot_modes
 
         plot_modes(results, plot, harm[0])
     if as_json:
@@ -209,7 +209,7 @@ def sim(
         if replay_seed is not None:
             from sim.sweep import random_task
 
-            task = random_task(replay_seed, *harm)
+            task = random_task(replay_seed, harm=harm)
         else:
             task = TaskSpec.from_options(
                 object=object,

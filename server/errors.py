@@ -7,9 +7,13 @@
     ├── RigBusy            409  the rig runs another trial (its id is in the body)
     ├── RigUnavailable     409  the rig is not configured on this server, or failed
     ├── InvalidTrial       422  a request that validates as JSON but not as a task
+    │   └── InvalidExperimentRequest  422  ... but not as an experiment
     ├── ProfileNotFound    404  no calibration profile with that id
     ├── RunNotFound        404  no calibration run (sweep, jaw run) with that id
     ├── InvalidCalibration 422  calibration data or a fit that cannot become a profile
+    ├── ExperimentMissing  404  no experiment with that id
+    ├── ExperimentBusy     409  another experiment runs, or this one cannot do that now
+    ├── ExperimentEngineUnavailable  409  Ray is not reachable at the address given
     ├── LogUnavailable     503  the trial log cannot be written (disk full, I/O error)
     └── StartupRefused          the server must not start (exit code 2, never an HTTP answer)
         ├── DatabaseRefused     not our database, corrupt, or unreadable (names the file)
@@ -100,3 +104,22 @@ class InvalidCalibration(ServerError):
 
     status_code = 422
     code = "invalid_calibration"
+
+
+class InvalidExperimentRequest(InvalidTrial):
+    pass
+
+
+class ExperimentMissing(ServerError):
+    status_code = 404
+    code = "experiment_not_found"
+
+
+class ExperimentBusy(ServerError):
+    status_code = 409
+    code = "experiment_busy"
+
+
+class ExperimentEngineUnavailable(ServerError):
+    status_code = 409
+    code = "engine_unavailable"

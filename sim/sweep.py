@@ -1,8 +1,9 @@
-"""Randomised episode sweeps (``grasper sim --sweep N``), spread over worker processes.
+"""Randomised episodes: the task of a seed, and one episode of it as a plain record.
 
 Episode ``i`` of a sweep with seed ``s`` draws its task from ``random_task(seed_i)``, where
-``seed_i`` comes from ``numpy.random.SeedSequence(s).spawn``: the same ``(N, s)`` always
-gives the same tasks and, the simulation being deterministic, the same outcomes. A task:
+``seed_i`` comes from ``numpy.random.SeedSequence(s).spawn`` (``episode_seeds``): the same
+``(N, s)`` always gives the same tasks and, the simulation being deterministic, the same
+outcomes, whichever process runs them. A task, with the default ``SweepRanges``:
 
 - shape uniformly among box, cylinder, sphere; size uniform within the graspable range of
   ``sim.geometry`` (1 mm inside each limit); mass 50-1000 g; friction 0.5-1.0;
@@ -11,22 +12,19 @@ gives the same tasks and, the simulation being deterministic, the same outcomes.
   least a grasper's width from a pedestal;
 - the grasper starting anywhere over the bed, 0-1 cm above the object's hover height.
 
-Each worker process owns its PyBullet clients and loads the controller once.
+``run_seed_episode`` is what every engine's worker runs: it loads the controller once per
+process and returns a JSON-ready record (``episode_record``).
 """
 
 from __future__ import annotations
 
 import math
-import time
-from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
-from functools import partial
-from multiprocessing import get_context
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sim.episode import StepRecord, StopFlag
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_RANGE, HOVER_HEIGHT_M
 from sim.objects import ObjectSpec, Shape
 from sim.task import TaskSpec
@@ -35,14 +33,45 @@ if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
 
 BED_HALF_M = 0.255
+START_RISE_M = 0.01
+"""The start lies up to this far above the object's hover height."""
+Span = tuple[float, float]
+Harm = tuple[float | None, float | None]
+"""(crush force, yield force) of every object of a sweep, N; None: not fragile / rigid."""
+NO_HARM: Harm = (None, None)
 
 
-def _random_object(rng: np.random.Generator) -> ObjectSpec:
+@dataclass(frozen=True, slots=True)
+class SweepRanges:
+    """The random ranges of a sweep (``experiments.config`` checks them against the rig)."""
+
+    mass_kg: Span = (0.05, 1.0)
+    friction: Span = (0.5, 1.0)
+    platform_z_m: Span = (-0.40, -0.30)
+    pedestal_m: Span = (0.0, 0.025)
+    shapes: tuple[Shape, ...] = ("box", "cylinder", "sphere")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: list(v) for k, v in asdict(self).items()}
+
+
+DEFAULT_RANGES = SweepRanges()
+
+
+def episode_seeds(seed: int, n: int) -> list[int]:
+    """The task seed of each of the ``n`` episodes of a sweep seeded ``seed``.
+
+    31 bits, so that any episode replays as a trial (whose seed is a signed 32-bit int).
+    """
+    return [int(s.generate_state(1)[0]) >> 1 for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _random_object(rng: np.random.Generator, ranges: SweepRanges) -> ObjectSpec:
     g = DEFAULT_RANGE
-    shape: Shape = ("box", "cylinder", "sphere")[int(rng.integers(3))]
+    shape = ranges.shapes[int(rng.integers(len(ranges.shapes)))]
     lo_w, hi_w = 2 * g.min_inradius_mm + 1.0, 2 * g.max_circumradius_mm - 1.0
     lo_h, hi_h = g.min_height_mm + 1.0, g.max_height_mm - 1.0
-    mass, friction = float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.5, 1.0))
+    mass, friction = float(rng.uniform(*ranges.mass_kg)), float(rng.uniform(*ranges.friction))
     if shape == "sphere":
         d = float(rng.uniform(max(lo_w, lo_h), min(hi_w, hi_h))) / 1000
         return ObjectSpec("sphere", (d, d, d), mass, friction)
@@ -57,16 +86,22 @@ def _random_object(rng: np.random.Generator) -> ObjectSpec:
 
 
 def random_task(
-    seed: int, crush_force_n: float | None = None, yield_force_n: float | None = None
+    seed: int,
+    ranges: SweepRanges = DEFAULT_RANGES,
+    *,
+    pneumatics: bool = True,
+    harm: Harm = NO_HARM,
 ) -> TaskSpec:
     """A valid random task (see the module docstring for the distributions), its object
-    made fragile or deformable by the two forces if given (the draws stay the same)."""
+    made fragile or deformable by ``harm`` = (crush force, yield force) if given (the
+    draws stay the same)."""
     rng = np.random.default_rng(seed)
-    obj = replace(_random_object(rng), crush_force_n=crush_force_n, yield_force_n=yield_force_n)
+    crush, yield_ = harm
+    obj = replace(_random_object(rng, ranges), crush_force_n=crush, yield_force_n=yield_)
     r = obj.circumradius_xy
     half = obj.height / 2
-    platform = float(rng.uniform(-0.40, -0.30))
-    pedestal = 0.0 if rng.random() < 1 / 3 else float(rng.uniform(0.0, 0.025))
+    platform = float(rng.uniform(*ranges.platform_z_m))
+    pedestal = 0.0 if rng.random() < 1 / 3 else float(rng.uniform(*ranges.pedestal_m))
     reach = BED_HALF_M - r - 0.005
     clearance = r + DEFAULT_GEOMETRY.muscle_radius_mm / 1000 + 0.01
     ox, oy = (float(v) for v in rng.uniform(-reach, reach, size=2))
@@ -76,26 +111,56 @@ def random_task(
             break
     oz = platform + pedestal + half
     sx, sy = (float(v) for v in rng.uniform(-0.2, 0.2, size=2))
-    sz = oz + HOVER_HEIGHT_M + float(rng.uniform(0.0, 0.01))
+    sz = oz + HOVER_HEIGHT_M + float(rng.uniform(0.0, START_RISE_M))
     task = TaskSpec(
         object=obj,
         object_position=(ox, oy, oz),
         target_position=(tx, ty, platform + half),
         start_position=(sx, sy, sz),
         seed=seed,
+        pneumatics=pneumatics,
     )
     task.validate()
     return task
 
 
+def failure_cause(reason: str) -> str:
+    """Group reasons: drop the numbers so that equal causes count together."""
+    return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
+
+
+class _PeakForces:
+    """Per-jaw peak force over an episode, fed by the runner's ``on_step``."""
+
+    def __init__(self) -> None:
+        self.peaks = [0.0, 0.0, 0.0]
+
+    def __call__(self, step: StepRecord) -> None:
+        self.peaks = [max(p, f) for p, f in zip(self.peaks, step.jaw_forces, strict=True)]
+
+
 _CONTROLLERS: dict[Any, Any] = {}
+"""The shipped controller of each grasp mode, loaded once per worker process."""
 
 
-def run_task_episode(
-    task: TaskSpec, max_time_s: float = 120.0, grasp_mode: GraspMode | None = None
+def run_seed_episode(
+    seed: int,
+    ranges: SweepRanges = DEFAULT_RANGES,
+    *,
+    pneumatics: bool = True,
+    max_time_s: float = 120.0,
+    stop: StopFlag | None = None,
+    grasp_mode: GraspMode | None = None,
+    harm: Harm = NO_HARM,
 ) -> dict[str, Any]:
-    """One episode of ``task`` with the shipped controller in ``grasp_mode`` (default
-    ``original``); returns its JSON summary."""
+    """One episode of ``random_task(seed)`` with the shipped controller in ``grasp_mode``
+    (default ``original``), as a record.
+
+    The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
+    ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
+    peak_forces_n, crushed, deformation_mm, final_object_position, calibration`` (the
+    sim's profile ids).
+    """
     import asyncio
 
     from controllers import GrasperController
@@ -105,96 +170,37 @@ def run_task_episode(
     if grasp_mode not in _CONTROLLERS:
         _CONTROLLERS[grasp_mode] = GrasperController.load(grasp_mode=grasp_mode)
     controller = _CONTROLLERS[grasp_mode]
+    task = random_task(seed, ranges, pneumatics=pneumatics, harm=harm)
+    peaks = _PeakForces()
 
     async def episode() -> dict[str, Any]:
         rig = SimRig(task)
         try:
             result = await run_episode(rig, controller, task, max_time_s=max_time_s,
-                                       keep_steps=False)  # fmt: skip
+                                       keep_steps=False, on_step=peaks, stop=stop)  # fmt: skip
+            scene = rig.scene
+            calibration = {"jaw": scene.jaw.profile_id, "muscle": scene.muscle_cal.profile_id}
         finally:
             await rig.close()
-        return result.summary()
-
-    return asyncio.run(episode())
-
-
-def _run_seed(
-    seed: int,
-    grasp_mode: GraspMode | None = None,
-    harm: tuple[float | None, float | None] = (None, None),
-) -> dict[str, Any]:
-    task = random_task(seed, *harm)
-    summary = run_task_episode(task, grasp_mode=grasp_mode)
-    summary["seed"] = seed
-    summary["task"] = task.to_dict()
-    return summary
-
-
-@dataclass(slots=True)
-class SweepResult:
-    episodes: list[dict[str, Any]]
-    wall_time_s: float
-    workers: int
-    failures: Counter[str] = field(default_factory=Counter)
-    grasp_mode: dict[str, Any] = field(default_factory=lambda: {"name": "original"})
-
-    @property
-    def success_rate(self) -> float:
-        return sum(e["success"] for e in self.episodes) / max(len(self.episodes), 1)
-
-    def summary(self) -> dict[str, Any]:
-        n = max(len(self.episodes), 1)
-        peaks = [e["max_jaw_force_n"] for e in self.episodes] or [0.0]
-        by_cause: dict[str, list[int]] = {}
-        for e in self.episodes:
-            if not e["success"]:
-                by_cause.setdefault(_failure_kind(e["reason"] or "unknown"), []).append(e["seed"])
+        summary = result.summary()
+        aborted = stop is not None and stop.is_set() and not result.success
+        outcome = "success" if result.success else "aborted" if aborted else "failure"
+        reason = summary["reason"]
         return {
-            "episodes": len(self.episodes),
-            "grasp_mode": self.grasp_mode,
-            "success_rate": self.success_rate,
-            "crushed_rate": sum(e.get("crushed", False) for e in self.episodes) / n,
-            "peak_grip_force_mean_n": round(sum(peaks) / len(peaks), 3),
-            "peak_grip_force_max_n": round(max(peaks), 3),
-            "deformation_mean_mm": round(
-                sum(e.get("deformation_mm", 0.0) for e in self.episodes) / n, 4
-            ),
-            "failure_seeds": by_cause,
-            "failures": dict(self.failures.most_common()),
-            "wall_time_s": round(self.wall_time_s, 2),
-            "workers": self.workers,
-            "mean_sim_time_s": round(
-                sum(e["sim_time_s"] for e in self.episodes) / max(len(self.episodes), 1), 2
-            ),
-            "failed_seeds": [e["seed"] for e in self.episodes if not e["success"]],
+            "seed": seed,
+            "task": task.to_dict(),
+            "outcome": outcome,
+            "success": result.success,
+            "reason": reason,
+            "failure_cause": None if result.success else failure_cause(reason or "unknown"),
+            "sim_time_s": summary["sim_time_s"],
+            "wall_time_s": summary["wall_time_s"],
+            "max_jaw_force_n": summary["max_jaw_force_n"],
+            "peak_forces_n": [round(p, 4) for p in peaks.peaks],
+            "crushed": summary["crushed"],
+            "deformation_mm": summary["deformation_mm"],
+            "final_object_position": summary["final_object_position"],
+            "calibration": calibration,
         }
 
-
-def _failure_kind(reason: str) -> str:
-    """Group reasons: drop the numbers so that equal causes count together."""
-    return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
-
-
-def run_sweep(
-    n: int,
-    seed: int = 0,
-    workers: int = 2,
-    grasp_mode: GraspMode | None = None,
-    harm: tuple[float | None, float | None] = (None, None),
-) -> SweepResult:
-    """Run ``n`` random episodes on ``workers`` processes (1: in this process), in
-    ``grasp_mode``; ``harm`` = (crush_force_n, yield_force_n) of every object."""
-    seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
-    run = partial(_run_seed, grasp_mode=grasp_mode, harm=harm)
-    start = time.perf_counter()
-    if workers <= 1:
-        episodes = [run(s) for s in seeds]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            episodes = list(pool.map(run, seeds, chunksize=max(1, n // (4 * workers))))
-    mode = {"name": "original"} if grasp_mode is None else grasp_mode.to_dict()
-    result = SweepResult(episodes, time.perf_counter() - start, max(workers, 1), grasp_mode=mode)
-    for e in episodes:
-        if not e["success"]:
-            result.failures[_failure_kind(e["reason"] or "unknown")] += 1
-    return result
+    return asyncio.run(episode())

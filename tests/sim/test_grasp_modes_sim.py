@@ -12,10 +12,10 @@ import pytest
 
 from controllers import GrasperController
 from controllers.grasp_modes import GRASP_MODES, GraspMode
+from experiments.sweep import run_sweep
 from sim.episode import EpisodeResult, run_episode
 from sim.objects import PRESETS
 from sim.rig import SimRig
-from sim.sweep import run_sweep
 from sim.task import TaskSpec
 
 pytestmark = pytest.mark.slow

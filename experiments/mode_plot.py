@@ -11,8 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from experiments.sweep import SweepResult
 from sim.geometry import GRIP_FORCE_N
-from sim.sweep import SweepResult
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
