@@ -6,6 +6,9 @@ BIN := $(VENV)/bin
 WHEELS ?= /opt/wheels
 PIP_FLAGS := $(if $(wildcard $(WHEELS)),--find-links $(WHEELS),)
 CHROMIUM ?= /usr/bin/chromium
+NPM ?= npm
+# The dashboard's browser libraries (uPlot), installed from the committed lock file.
+NODE_STAMP := node_modules/.package-lock.json
 
 .PHONY: serve test lint typecheck pytest bench clean system-deps
 
@@ -15,6 +18,10 @@ $(BIN)/grasper: pyproject.toml
 	$(BIN)/pip install --quiet $(PIP_FLAGS) -e '.[dev]'
 	touch $@
 
+$(NODE_STAMP): package.json package-lock.json
+	$(NPM) ci --no-audit --no-fund --loglevel=error
+	touch $@
+
 # Debian's chromium for the browser tests (never a browser downloaded by a test tool).
 system-deps:
 	@if [ ! -x $(CHROMIUM) ]; then \
@@ -22,7 +29,7 @@ system-deps:
 		else echo "install Debian's chromium (sudo apt-get install chromium) for the browser tests"; fi; \
 	fi
 
-serve: $(BIN)/grasper
+serve: $(BIN)/grasper $(NODE_STAMP)
 	$(BIN)/grasper serve
 
 lint: $(BIN)/grasper
@@ -32,13 +39,13 @@ lint: $(BIN)/grasper
 typecheck: $(BIN)/grasper
 	$(BIN)/mypy
 
-pytest: $(BIN)/grasper system-deps
+pytest: $(BIN)/grasper $(NODE_STAMP) system-deps
 	$(BIN)/pytest
 
 test: lint typecheck pytest
 
-bench: $(BIN)/grasper
+bench: $(BIN)/grasper $(NODE_STAMP)
 	$(BIN)/python -m bench
 
 clean:
-	rm -rf $(VENV) .mypy_cache .ruff_cache .pytest_cache
+	rm -rf $(VENV) node_modules .mypy_cache .ruff_cache .pytest_cache

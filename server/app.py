@@ -10,8 +10,9 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
+from frontend import uplot_dir
 from server import http_errors
-from server.routers import health, rig, stream, trials
+from server.routers import controller, figures, health, notes, rig, stream, trials
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
 
@@ -40,9 +41,10 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     http_errors.install(app)
-    for module in (trials, stream, rig, health):
+    for module in (notes, figures, controller, trials, stream, rig, health):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
+    app.mount("/vendor/uplot", StaticFiles(directory=uplot_dir(), check_dir=False), name="uplot")
 
     @app.get("/", include_in_schema=False)
     def dashboard() -> FileResponse:

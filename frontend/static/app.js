@@ -1,197 +1,162 @@
-// The dashboard: trials list, start / abort / e-stop, live plots over the trial stream,
-// CSV export and the overlay of a second run for comparison.
-import { LinePlot, romanPhase } from "/static/plot.js";
+// The dashboard: trials list, start / abort / e-stop, one trial or a comparison per address
+// (/?trial=ID, /?compare=ID,ID&align=N), live and replayed plots, tables and the note.
+import { api, describe, send, setToken, token } from "/static/api.js";
+import { Chart } from "/static/charts.js";
+import { StartForm } from "/static/form.js";
+import { PANELS } from "/static/panels.js";
+import { TrialData } from "/static/trial_data.js";
+import { objectName, phaseTable, settingsTable, summaryTable } from "/static/trial_view.js";
+import { TrialsList } from "/static/trials_list.js";
 
-const COMMAND_NEURONS = [
-  "move_to_object", "reach_object", "close_grasper", "lift_object",
-  "move_to_target", "reach_target", "release_object", "retract_grasper",
-];
-const COLOURS = ["#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#ad1457", "#4e342e"];
-const PAGE = 15;
-
-const state = { offset: 0, total: 0, primary: null, compare: null, authRequired: false, health: null };
 const $ = (id) => document.getElementById(id);
+const state = { open: new Map(), ids: [], align: 0, selected: [], phaseNames: [], pending: null };
 
-const plots = {
-  command: new LinePlot($("plot-command"), { title: "command neurons" }),
-  kinematics: new LinePlot($("plot-kinematics"), { title: "grasper position and command", unit: "m" }),
-  pressures: new LinePlot($("plot-pressures"), { title: "pressures", unit: "psig" }),
-  forces: new LinePlot($("plot-forces"), { title: "jaw forces", unit: "N" }),
+function notify(message, error = false) {
+  $("notice").textContent = message;
+  $("notice").className = error ? "error" : "";
+}
+
+const view = {
+  syncKey: "grasper-trial-view",
+  get selected() { return state.selected; },
+  // The shown trials with their time offsets (0, or their onset of the aligned phase).
+  runs() {
+    return state.ids.map((id) => state.open.get(id)).filter((d) => d && d.trial)
+      .map((data) => ({ data, offset: state.align ? data.onset(state.align) ?? 0 : 0 }));
+  },
+  bands() {
+    const first = this.runs()[0];
+    if (!first) return [];
+    return first.data.phaseSpans().map((p) => ({ phase: p.phase, start: p.start_t - first.offset, end: p.end_t - first.offset }));
+  },
+  onCursor(t) { $("view").dataset.cursor = t; },
+  caption() { return this.runs().map((r) => `trial ${r.data.id} (${objectName(r.data.trial)})`).join(" vs "); },
+  fileStem() { return `trial-${state.ids.join("-")}`; },
 };
 
-function token() { return sessionStorage.getItem("grasper-token") || ""; }
+const charts = PANELS.map((panel) => {
+  const el = document.createElement("figure");
+  el.className = "panel";
+  el.id = `plot-${panel.id}`;
+  el.innerHTML = `<figcaption>${panel.title}<button type="button" class="png" title="download this plot as PNG">PNG</button></figcaption><div class="chart"></div>`;
+  $("plots").appendChild(el);
+  return new Chart(panel, el, view);
+});
 
-function headers(json) {
-  const h = json ? { "Content-Type": "application/json" } : {};
-  if (token()) h.Authorization = `Bearer ${token()}`;
-  return h;
+// Redraws are coalesced to one per animation frame, however many steps arrived.
+function schedule(rebuild) {
+  if (state.pending) { state.pending.rebuild ||= rebuild; return; }
+  state.pending = { rebuild };
+  requestAnimationFrame(() => {
+    const { rebuild: all } = state.pending;
+    state.pending = null;
+    render(all);
+  });
 }
 
-async function api(path, options = {}) {
-  const response = await fetch(path, options);
-  const body = response.headers.get("content-type")?.includes("json") ? await response.json() : null;
-  if (!response.ok) {
-    const err = new Error(body?.message || `${response.status} ${response.statusText}`);
-    err.status = response.status;
-    err.body = body;
-    throw err;
+function render(rebuild) {
+  const runs = view.runs();
+  for (const chart of charts) {
+    const hidden = !runs.length || (chart.panel.id === "neurons" && !state.selected.length);
+    chart.element.hidden = hidden;
+    if (hidden) continue;
+    if (rebuild || !chart.plot) chart.build();
+    else chart.update();
   }
-  return body;
+  renderHead(runs);
 }
 
-// A trial's steps, column by column, filled from its stream (live or replay).
-class TrialData {
-  constructor(id, onChange) {
-    this.id = id;
-    this.onChange = onChange;
-    this.trial = null;
-    this.names = [];
-    this.commandIdx = [];
-    this.cols = {};
-    this.steps = 0;
-    this.phases = [];
-  }
-
-  open() {
-    const proto = location.protocol === "https:" ? "wss" : "ws";
-    const protocols = token() ? ["bearer", token()] : [];
-    this.ws = new WebSocket(`${proto}://${location.host}/trials/${this.id}/stream`, protocols);
-    this.ws.onmessage = (event) => this.receive(JSON.parse(event.data));
-    this.ws.onclose = (event) => {
-      if (event.code !== 1000 && event.code !== 1005) {
-        showError(`stream of trial ${this.id} closed: ${event.reason || event.code}`);
-      }
-    };
-  }
-
-  close() { if (this.ws) this.ws.close(1000); }
-
-  receive(msg) {
-    if (msg.type === "trial") {
-      this.trial = msg.trial;
-      this.names = msg.neuron_names;
-      const commands = msg.command_neurons && msg.command_neurons.length ? msg.command_neurons : COMMAND_NEURONS;
-      this.commandIdx = commands.map((n) => [n, this.names.indexOf(n)]).filter(([, i]) => i >= 0);
-    } else if (msg.type === "steps") {
-      for (const step of msg.steps) this.add(step);
-    } else if (msg.type === "step") {
-      this.add(msg.step);
-    } else if (msg.type === "end") {
-      this.trial = msg.trial;
-      refreshTrials();
-      refreshRigs();
-    }
-    this.onChange(this);
-  }
-
-  add(step) {
-    for (const [key, value] of Object.entries(step)) {
-      if (key === "activities") continue;
-      (this.cols[key] ||= []).push(value);
-    }
-    for (const [name, i] of this.commandIdx) (this.cols[`a:${name}`] ||= []).push(step.activities[i]);
-    const last = this.phases[this.phases.length - 1];
-    if (last && last.phase === step.phase) last.end = step.t;
-    else {
-      if (last) last.end = step.t;
-      this.phases.push({ phase: step.phase, start: step.t, end: step.t });
-    }
-    this.steps += 1;
-  }
-
-  col(key) { return this.cols[key] || []; }
-}
-
-function traces(data, keys, dash) {
-  return keys.map(([key, label], i) => ({
-    label, colour: COLOURS[i % COLOURS.length], dash, xs: data.col("t"), ys: data.col(key),
-  }));
-}
-
-function redraw() {
-  const runs = [state.primary, state.compare].filter(Boolean);
-  const phases = state.primary ? state.primary.phases : [];
-  const collect = (fn) => runs.flatMap((data, i) => fn(data, i === 1));
-  plots.command.set(collect((d, dash) => traces(d, d.commandIdx.map(([n]) => [`a:${n}`, n.replaceAll("_", " ")]), dash)), phases);
-  plots.kinematics.set(collect((d, dash) => traces(d, [
-    ["x_g", "x"], ["y_g", "y"], ["z_g", "z"], ["x_c", "x cmd"], ["y_c", "y cmd"], ["z_c", "z cmd"],
-  ], dash)), phases);
-  plots.pressures.set(collect((d, dash) => traces(d, [
-    ["p_muscle", "muscle"], ["p_jaw1", "jaw 1"], ["p_jaw2", "jaw 2"], ["p_jaw3", "jaw 3"],
-  ], dash)), phases);
-  plots.forces.set(collect((d, dash) => traces(d, [["f1", "F1"], ["f2", "F2"], ["f3", "F3"]], dash)), phases);
-  renderHead();
-}
-
-function renderHead() {
-  const data = state.primary;
-  if (!data || !data.trial) return;
-  const t = data.trial;
-  $("trial-title").textContent = `Trial ${t.id} · ${t.rig} · ${objectName(t)}`;
-  $("trial-status").textContent = `${t.status} · ${data.steps} steps`;
+function renderHead(runs) {
+  const first = runs[0];
+  $("links").hidden = !first;
+  $("align-box").hidden = runs.length < 2;
+  $("note-form").hidden = runs.length !== 1;
+  if (!first) return;
+  const t = first.data.trial;
+  const ids = runs.map((r) => r.data.id);
+  $("trial-title").textContent = runs.length > 1
+    ? `Comparing trials ${ids.join(", ")}`
+    : `Trial ${t.id} · ${t.rig} · ${objectName(t)}`;
+  $("trial-status").textContent = runs.length > 1 ? "" : `${t.status} · ${first.data.steps} steps`;
   $("trial-status").className = `status-${t.status}`;
-  $("trial-reason").textContent = t.reason ? `reason: ${t.reason}` : "";
-  $("abort").hidden = !["queued", "running"].includes(t.status);
-  const csv = $("csv-link");
-  csv.hidden = false;
-  csv.href = `/trials/${t.id}/steps.csv`;
-  $("compare-note").textContent = state.compare ? `dashed: trial ${state.compare.id} (overlay)` : "";
-  const rows = (t.summary?.phases || data.phases.map((p) => ({ phase: p.phase, start_t: p.start, duration_s: p.end - p.start })));
-  $("phase-table").innerHTML = rows.length
-    ? "<tr><th>phase</th><th>start (s)</th><th>duration (s)</th></tr>" + rows.map((p) =>
-      `<tr><td>${romanPhase(p.phase)}</td><td>${p.start_t.toFixed(1)}</td><td>${p.duration_s.toFixed(1)}</td></tr>`).join("")
-    : "";
+  $("trial-reason").textContent = runs.length === 1 && t.reason ? `reason: ${t.reason}` : "";
+  $("abort").hidden = runs.length > 1 || !["queued", "running"].includes(t.status);
+  $("csv-link").href = `/trials/${t.id}/steps.csv`;
+  const compare = ids.length > 1 ? `?compare=${ids.slice(1).join(",")}` : "";
+  $("svg-link").href = `/trials/${t.id}/figure.svg${compare}`;
+  $("pdf-link").href = `/trials/${t.id}/figure.pdf${compare}`;
+  $("phase-table").innerHTML = phaseTable(runs, state.phaseNames);
+  $("summary-table").innerHTML = summaryTable(runs);
+  $("settings-table").innerHTML = settingsTable(runs);
 }
 
-function objectName(trial) {
-  const obj = trial.config?.request?.object;
-  return typeof obj === "string" ? obj : obj ? `${obj.shape} ${obj.mass_kg} kg` : "";
+function dataFor(id) {
+  if (!state.open.has(id)) {
+    const data = new TrialData(id, (d, type) => {
+      schedule(type === "trial" || type === "end");
+      if (type === "end") { list.refresh(); refreshRigs(); }
+    }, (msg) => notify(msg, true));
+    state.open.set(id, data);
+    data.open();
+  }
+  return state.open.get(id);
 }
 
-function select(id) {
-  if (state.primary) state.primary.close();
-  state.primary = new TrialData(id, redraw);
-  state.primary.open();
-  refreshTrials();
+// Show trials `ids` (one: the trial view; several: a comparison); `push` records the address.
+function show(ids, push = true) {
+  state.ids = ids;
+  for (const [id, data] of state.open) if (!ids.includes(id)) { data.close(); state.open.delete(id); }
+  ids.forEach(dataFor);
+  if (push) {
+    const query = ids.length > 1 ? `?compare=${ids.join(",")}${state.align ? `&align=${state.align}` : ""}`
+      : ids.length ? `?trial=${ids[0]}` : "";
+    history.pushState(null, "", `/${query}`);
+  }
+  if (ids.length === 1) loadNote(ids[0]);
+  if (!ids.length) $("trial-title").textContent = "No trial selected: pick one in the list or start one";
+  schedule(true);
+  list.render();
+}
+
+function fromAddress() {
+  const q = new URLSearchParams(location.search);
+  const ids = (q.get("compare") || q.get("trial") || "").split(",").map(Number).filter((n) => Number.isInteger(n) && n > 0);
+  state.align = Number(q.get("align")) || 0;
+  $("align").value = String(state.align);
+  show([...new Set(ids)], false);
 }
 
 function toggleCompare(id) {
-  if (state.compare) state.compare.close();
-  if (state.compare && state.compare.id === id) { state.compare = null; redraw(); refreshTrials(); return; }
-  state.compare = new TrialData(id, redraw);
-  state.compare.open();
-  refreshTrials();
+  const ids = state.ids.includes(id) ? state.ids.filter((i) => i !== id) : [...state.ids, id];
+  show(ids);
 }
 
-async function refreshTrials() {
-  const status = $("status-filter").value;
-  const query = new URLSearchParams({ limit: PAGE, offset: state.offset });
-  if (status) query.set("status", status);
+async function loadNote(id) {
   try {
-    const page = await api(`/trials?${query}`);
-    state.total = page.total;
-    $("page-info").textContent = page.total ? `${page.offset + 1}-${page.offset + page.items.length} of ${page.total}` : "none";
-    $("trial-rows").innerHTML = "";
-    for (const t of page.items) {
-      const tr = document.createElement("tr");
-      tr.dataset.id = t.id;
-      if (state.primary && state.primary.id === t.id) tr.className = "selected";
-      const success = t.summary ? (t.summary.success ? "✓" : "✗") : "";
-      const compareChecked = state.compare && state.compare.id === t.id ? "checked" : "";
-      tr.innerHTML = `<td>${t.id}</td><td>${t.rig}</td><td>${objectName(t)}</td>` +
-        `<td class="status-${t.status}">${t.status}</td><td>${success}</td>` +
-        `<td><input type="checkbox" class="cmp" title="overlay in the plots" ${compareChecked}></td>` +
-        `<td><a href="/trials/${t.id}/steps.csv" class="csv">csv</a></td>`;
-      tr.addEventListener("click", (event) => {
-        if (event.target.classList.contains("cmp")) toggleCompare(t.id);
-        else if (!event.target.classList.contains("csv")) select(t.id);
-      });
-      $("trial-rows").appendChild(tr);
-    }
-  } catch (err) {
-    showError(`trials: ${err.message}`);
-  }
+    const out = await api(`/trials/${id}/note`);
+    if (state.ids.length === 1 && state.ids[0] === id) { $("note").value = out.note; $("note-status").textContent = ""; }
+  } catch (err) { notify(`note: ${err.message}`, true); }
 }
+
+async function saveNote(event) {
+  event.preventDefault();
+  const id = state.ids[0];
+  try {
+    const out = await send("PUT", `/trials/${id}/note`, { note: $("note").value });
+    $("note-status").textContent = out.updated_at ? `saved ${out.updated_at.slice(11, 19)} UTC` : "note removed";
+    list.refresh();
+  } catch (err) { $("note-status").textContent = `not saved: ${describe(err)}`; }
+}
+
+const list = new TrialsList($("trials-table"), {
+  open: (id) => show([id]),
+  toggleCompare,
+  selected: () => (state.ids.length === 1 ? state.ids[0] : null),
+  comparing: () => (state.ids.length > 1 ? state.ids : []),
+  error: (msg) => notify(msg, true),
+});
+
+const form = new StartForm($("start-form"), (trial) => { show([trial.id]); list.refresh(); });
 
 async function refreshRigs() {
   try {
@@ -201,83 +166,44 @@ async function refreshRigs() {
       const what = r.running_trial_id ? `trial ${r.running_trial_id}` : r.connected || r.kind === "sim" ? "idle" : "not connected";
       return `<span class="chip ${cls}" data-rig="${r.kind}">${r.kind}: ${what}</span>`;
     }).join("");
-    const rigSelect = $("rig-select");
-    if (!rigSelect.options.length) {
-      for (const r of info.rigs) rigSelect.add(new Option(r.kind, r.kind));
-      for (const name of Object.keys(info.presets)) $("object-select").add(new Option(name, name));
-    }
-    if (info.viewer_url) {
-      $("viewer-line").hidden = false;
-      $("viewer-link").href = info.viewer_url;
-    }
-  } catch (err) {
-    showError(`rig: ${err.message}`);
-  }
-}
-
-function showError(message) { $("form-error").textContent = message; }
-
-async function startTrial(event) {
-  event.preventDefault();
-  const f = new FormData(event.target);
-  const num = (k) => Number(f.get(k));
-  const body = {
-    rig: f.get("rig"),
-    object: f.get("object"),
-    object_position: [num("ox"), num("oy"), num("oz")],
-    target_position: [num("tx"), num("ty"), num("tz")],
-    seed: num("seed"),
-    realtime: f.get("realtime") === "on",
-    queue: f.get("queue") === "on",
-  };
-  showError("");
-  try {
-    const trial = await api("/trials", { method: "POST", headers: headers(true), body: JSON.stringify(body) });
-    state.offset = 0;
-    select(trial.id);
-  } catch (err) {
-    const fields = err.body?.detail;
-    showError(Array.isArray(fields) ? fields.map((d) => `${d.field}: ${d.reason}`).join("\n") : err.message);
-  }
-}
-
-async function abortSelected() {
-  if (!state.primary) return;
-  try {
-    await api(`/trials/${state.primary.id}/abort`, { method: "POST", headers: headers(false) });
-  } catch (err) { showError(`abort: ${err.message}`); }
-  refreshTrials();
+    form.fill(info.rigs, info.presets);
+    if (info.viewer_url) { $("viewer-line").hidden = false; $("viewer-link").href = info.viewer_url; }
+  } catch (err) { notify(`rig: ${err.message}`, true); }
 }
 
 async function estop() {
   try {
-    const out = await api("/rig/estop", { method: "POST", headers: headers(false) });
-    showError(`e-stop: ${out.detail}`);
-  } catch (err) { showError(`e-stop failed: ${err.message}`); }
-  refreshTrials();
+    const out = await send("POST", "/rig/estop");
+    notify(`e-stop: ${out.detail}`, Object.keys(out.failures).length > 0);
+  } catch (err) { notify(`e-stop failed: ${err.message}`, true); }
+  list.refresh();
   refreshRigs();
 }
 
-async function init() {
-  state.health = await api("/health");
-  if (state.health.auth_required) {
-    $("token-box").hidden = false;
-    $("token").value = token();
-    $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
-  }
-  $("start-form").addEventListener("submit", startTrial);
-  $("abort").addEventListener("click", abortSelected);
-  $("estop").addEventListener("click", estop);
-  $("status-filter").addEventListener("change", () => { state.offset = 0; refreshTrials(); });
-  $("prev-page").addEventListener("click", () => { state.offset = Math.max(0, state.offset - PAGE); refreshTrials(); });
-  $("next-page").addEventListener("click", () => {
-    if (state.offset + PAGE < state.total) { state.offset += PAGE; refreshTrials(); }
-  });
-  await refreshRigs();
-  await refreshTrials();
-  setInterval(refreshTrials, 2000);
-  setInterval(refreshRigs, 2000);
-  redraw();
+async function abortShown() {
+  try { await send("POST", `/trials/${state.ids[0]}/abort`); } catch (err) { notify(`abort: ${err.message}`, true); }
+  list.refresh();
 }
 
-init().catch((err) => showError(`dashboard failed to start: ${err.message}`));
+async function init() {
+  const [health, network] = await Promise.all([api("/health"), api("/controller/network")]);
+  state.phaseNames = network.phases.map((p) => p.name);
+  $("align").innerHTML = `<option value="0">time</option>` +
+    network.phases.map((p) => `<option value="${p.number}">onset of phase ${p.roman} (${p.name})</option>`).join("");
+  $("align").addEventListener("change", (e) => { state.align = Number(e.target.value); show(state.ids); });
+  if (health.auth_required) {
+    $("token-box").hidden = false;
+    $("token").value = token();
+    $("token").addEventListener("change", (e) => setToken(e.target.value));
+  }
+  $("abort").addEventListener("click", abortShown);
+  $("estop").addEventListener("click", estop);
+  $("note-form").addEventListener("submit", saveNote);
+  window.addEventListener("popstate", fromAddress);
+  await Promise.all([refreshRigs(), list.refresh()]);
+  fromAddress();
+  setInterval(() => list.refresh(), 2000);
+  setInterval(refreshRigs, 2000);
+}
+
+export const ready = init().catch((err) => notify(`dashboard failed to start: ${err.message}`, true));
