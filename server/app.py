@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from frontend import uplot_dir
+from frontend.vendor import uplot_files
 from server import http_errors
 from server.routers import controller, figures, health, notes, rig, stream, trials
 from server.settings import ServerSettings
@@ -44,7 +44,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     for module in (notes, figures, controller, trials, stream, rig, health):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
-    app.mount("/vendor/uplot", StaticFiles(directory=uplot_dir(), check_dir=False), name="uplot")
+    app.mount("/vendor/uplot", uplot_files(), name="uplot")
 
     @app.get("/", include_in_schema=False)
     def dashboard() -> FileResponse:
