@@ -3,13 +3,16 @@
 import { api, describe, send, setToken, token } from "/static/api.js";
 import { Chart } from "/static/charts.js";
 import { StartForm } from "/static/form.js";
+import { NetworkView, stepAt } from "/static/network.js";
 import { PANELS } from "/static/panels.js";
 import { TrialData } from "/static/trial_data.js";
 import { objectName, phaseTable, settingsTable, summaryTable } from "/static/trial_view.js";
 import { TrialsList } from "/static/trials_list.js";
 
 const $ = (id) => document.getElementById(id);
-const state = { open: new Map(), ids: [], align: 0, selected: [], phaseNames: [], pending: null };
+const state = {
+  open: new Map(), ids: [], align: 0, selected: [], phaseNames: [], pending: null, cursorT: null, network: null,
+};
 
 function notify(message, error = false) {
   $("notice").textContent = message;
@@ -29,7 +32,11 @@ const view = {
     if (!first) return [];
     return first.data.phaseSpans().map((p) => ({ phase: p.phase, start: p.start_t - first.offset, end: p.end_t - first.offset }));
   },
-  onCursor(t) { $("view").dataset.cursor = t; },
+  onCursor(t) {
+    $("view").dataset.cursor = t;
+    state.cursorT = t;
+    showNetwork();
+  },
   caption() { return this.runs().map((r) => `trial ${r.data.id} (${objectName(r.data.trial)})`).join(" vs "); },
   fileStem() { return `trial-${state.ids.join("-")}`; },
 };
@@ -64,6 +71,17 @@ function render(rebuild) {
     else chart.update();
   }
   renderHead(runs);
+  showNetwork();
+}
+
+// The diagram at the cursor's time, or at the latest step while no cursor was placed.
+function showNetwork() {
+  const first = view.runs()[0];
+  if (!state.network || !first) return;
+  const ts = first.data.col("t");
+  const index = state.cursorT == null ? ts.length - 1 : stepAt(ts, state.cursorT + first.offset);
+  state.network.show(first.data, index);
+  $("network-time").textContent = index >= 0 ? `at t = ${ts[index].toFixed(1)} s of trial ${first.data.id}` : "";
 }
 
 function renderHead(runs) {
@@ -105,6 +123,7 @@ function dataFor(id) {
 // Show trials `ids` (one: the trial view; several: a comparison); `push` records the address.
 function show(ids, push = true) {
   state.ids = ids;
+  state.cursorT = null;
   for (const [id, data] of state.open) if (!ids.includes(id)) { data.close(); state.open.delete(id); }
   ids.forEach(dataFor);
   if (push) {
@@ -188,6 +207,10 @@ async function abortShown() {
 async function init() {
   const [health, network] = await Promise.all([api("/health"), api("/controller/network")]);
   state.phaseNames = network.phases.map((p) => p.name);
+  state.network = new NetworkView($("explorer"), $("diagram"), network, (names) => {
+    state.selected = names;
+    schedule(true);
+  });
   $("align").innerHTML = `<option value="0">time</option>` +
     network.phases.map((p) => `<option value="${p.number}">onset of phase ${p.roman} (${p.name})</option>`).join("");
   $("align").addEventListener("change", (e) => { state.align = Number(e.target.value); show(state.ids); });

@@ -1,4 +1,4 @@
-"""Fixtures of the browser tests: Debian's chromium driven by Playwright (never a downloaded browser)."""
+"""Browser-test fixtures: Debian's chromium through Playwright (never a downloaded browser)."""
 
 from __future__ import annotations
 

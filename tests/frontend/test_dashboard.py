@@ -22,7 +22,12 @@ def num(page: Any, selector: str, attr: str) -> float:
 
 def legend_value(page: Any, plot: str, series: int) -> str:
     """The hover read-out of series ``series`` (0 = time) in a plot's legend."""
-    return str(page.locator(f"#plot-{plot} .u-legend .u-series").nth(series).locator(".u-value").inner_text())
+    return str(
+        page.locator(f"#plot-{plot} .u-legend .u-series")
+        .nth(series)
+        .locator(".u-value")
+        .inner_text()
+    )
 
 
 def test_live_trial_from_the_form_then_zoom_hover_links_notes_and_estop(
@@ -46,10 +51,17 @@ def test_live_trial_from_the_form_then_zoom_hover_links_notes_and_estop(
         expect(page.locator("#trial-status")).to_contain_text("running")
         expect(page).to_have_url(f"{server.url}/?trial=1")
         page.wait_for_function("Number(document.querySelector('#plot-forces').dataset.points) > 20")
-        points, draws = num(page, "#plot-forces", "data-points"), num(page, "#plot-forces", "data-draws")
+        points, draws = (
+            num(page, "#plot-forces", "data-points"),
+            num(page, "#plot-forces", "data-draws"),
+        )
         page.wait_for_timeout(800)
         assert num(page, "#plot-forces", "data-points") >= points + 4, "live plot stopped growing"
         assert num(page, "#plot-forces", "data-draws") > draws
+        live_t = num(page, "#diagram svg", "data-t")
+        page.wait_for_function(
+            f"Number(document.querySelector('#diagram svg').dataset.t) > {live_t}"
+        )
         page.click("#abort")
         expect(page.locator("#trial-status")).to_contain_text("aborted")
 
@@ -151,16 +163,38 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
                     page.wait_for_timeout(200)
                 assert deadline_ok, f"trial {tid} did not finish"
             durations = {
-                tid: {p["phase"]: p["duration_s"] for p in c.get(f"/trials/{tid}").json()["summary"]["phases"]}
+                tid: {
+                    p["phase"]: p["duration_s"]
+                    for p in c.get(f"/trials/{tid}").json()["summary"]["phases"]
+                }
                 for tid in (1, 2)
             }
         page.goto(f"{server.url}/?trial=1")  # a replay: move the cursor from the code's side
         expect(page.locator("#trial-status")).to_contain_text("succeeded")
+        page.wait_for_function(
+            "Number(document.querySelector('#plot-position').dataset.points) > 200"
+        )
         over = page.locator("#plot-position .u-over").bounding_box()
         page.mouse.move(over["x"] + over["width"] * 0.25, over["y"] + 20)
         first = float(page.get_attribute("#view", "data-cursor") or "nan")
         page.mouse.move(over["x"] + over["width"] * 0.75, over["y"] + 20)
-        assert float(page.get_attribute("#view", "data-cursor") or "nan") > first
+        cursor = float(page.get_attribute("#view", "data-cursor") or "nan")
+        assert cursor > first
+        assert num(page, "#diagram svg", "data-t") == pytest.approx(cursor, abs=0.051)
+        with server.client() as c:
+            replay = c.get("/trials/1/steps?limit=2000").json()
+        step = min(replay["steps"], key=lambda s: abs(s["t"] - cursor))
+        k = replay["neuron_names"].index("lift_object")
+        shown = num(page, "#diagram [data-name=lift_object] circle", "data-activity")
+        assert shown == pytest.approx(step["activities"][k], abs=0.001)
+
+        expect(page.locator("#plot-neurons")).to_be_hidden()  # the explorer plots any neuron
+        page.click("#explorer-box summary")
+        page.check("#explorer input[value=obj_far]")
+        page.locator("#diagram [data-name=Jaw_c]").click()
+        expect(page.locator("#plot-neurons .u-legend .u-series")).to_have_count(3)
+        expect(page.locator("#plot-neurons .u-legend")).to_contain_text("Jaw c")
+        page.screenshot(path=str(tmp_path / "network.png"), full_page=True)
 
         page.locator("#trial-rows tr[data-id='2'] input.cmp").click()
         expect(page).to_have_url(f"{server.url}/?compare=1,2")
