@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import statistics
 import tempfile
@@ -31,8 +32,7 @@ CHROMIUM = "/usr/bin/chromium"
 STEPS = 600
 NEURONS = list(GrasperController.load().activities)
 
-RENDERED = (
-    """async ([id, all]) => {
+RENDERED = """async ([id, all, steps]) => {
   const visible = () => [...document.querySelectorAll('figure.panel')].filter((p) => !p.hidden);
   const row = document.querySelector(`#trial-rows tr[data-id='${id}'] td`);
   const t0 = performance.now();
@@ -40,15 +40,14 @@ RENDERED = (
   return await new Promise((resolve) => {
     const check = () => {
       const panels = visible();
-      const done = panels.length >= (all ? 6 : 5) && panels.every((p) => Number(p.dataset.points) === %d)
+      const done = panels.length >= (all ? 6 : 5)
+        && panels.every((p) => Number(p.dataset.points) === steps)
         && document.querySelector('#network-time').textContent.includes(`trial ${id}`);
       if (done) resolve(performance.now() - t0); else requestAnimationFrame(check);
     };
     requestAnimationFrame(check);
   });
 }"""
-    % STEPS
-)
 
 WRAP_SOCKET = """(() => {
   window.__arrivals = [];
@@ -122,7 +121,7 @@ def bench_render(page: Any, url: str, ids: list[int], opens: int) -> dict[str, l
                 ".dispatchEvent(new Event('change')); }"
             )
         for k in range(opens + 1):
-            ms = float(page.evaluate(RENDERED, [ids[k % 2], every]))
+            ms = float(page.evaluate(RENDERED, [ids[k % 2], every, STEPS]))
             if k:  # the first open also compiles the code paths: left out
                 out[label].append(ms)
     return out
@@ -149,7 +148,7 @@ def bench_live(browser: Any, url: str, live_s: float) -> dict[str, Any]:
             dropped += 1
         if drawn is not None:
             latencies.append(drawn - arrived)
-    deltas = [b[0] - a[0] for a, b in zip(frames, frames[1:], strict=False)]
+    deltas = [b[0] - a[0] for a, b in itertools.pairwise(frames)]
     deltas.sort()
     return {
         "live steps": len(arrivals),
