@@ -12,7 +12,7 @@ from fastapi.staticfiles import StaticFiles
 
 from frontend.vendor import uplot_files
 from server import http_errors
-from server.routers import controller, figures, health, notes, rig, stream, trials
+from server.routers import controller, figures, health, notes, rig, stream, trials, viewer
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
 
@@ -41,7 +41,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     http_errors.install(app)
-    for module in (notes, figures, controller, trials, stream, rig, health):
+    for module in (notes, figures, controller, viewer, trials, stream, rig, health):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
     app.mount("/vendor/uplot", uplot_files(), name="uplot")

@@ -8,6 +8,7 @@ import { PANELS } from "/static/panels.js";
 import { TrialData } from "/static/trial_data.js";
 import { objectName, phaseTable, settingsTable, summaryTable } from "/static/trial_view.js";
 import { TrialsList } from "/static/trials_list.js";
+import { ViewerLink } from "/static/viewer_link.js";
 
 const $ = (id) => document.getElementById(id);
 const state = {
@@ -36,6 +37,8 @@ const view = {
     $("view").dataset.cursor = t;
     state.cursorT = t;
     showNetwork();
+    const first = this.runs()[0];
+    if (first) viewer.cursor(t + first.offset);
   },
   caption() { return this.runs().map((r) => `trial ${r.data.id} (${objectName(r.data.trial)})`).join(" vs "); },
   fileStem() { return `trial-${state.ids.join("-")}`; },
@@ -48,6 +51,19 @@ const charts = PANELS.map((panel) => {
   el.innerHTML = `<figcaption>${panel.title}<button type="button" class="png" title="download this plot as PNG">PNG</button></figcaption><div class="chart"></div>`;
   $("plots").appendChild(el);
   return new Chart(panel, el, view);
+});
+
+const viewerPanel = document.createElement("figure");
+viewerPanel.className = "panel";
+viewerPanel.id = "viewer-panel";
+viewerPanel.hidden = true;
+viewerPanel.innerHTML = `<figcaption>3D view (viser; its slider and this cursor move together)<a target="_blank" rel="noopener">open on its own</a></figcaption><iframe title="3D view of the rig"></iframe>`;
+$("plots").appendChild(viewerPanel);
+const viewer = new ViewerLink(viewerPanel, (id, t) => {
+  const first = view.runs()[0];
+  if (!first || first.data.id !== id) return;
+  for (const chart of charts) if (!chart.element.hidden) chart.showTime(t - first.offset);
+  view.onCursor(t - first.offset);
 });
 
 // Redraws are coalesced to one per animation frame, however many steps arrived.
@@ -72,6 +88,9 @@ function render(rebuild) {
   }
   renderHead(runs);
   showNetwork();
+  viewerPanel.hidden = !runs.length || !viewer.url;
+  const only = runs.length === 1 ? runs[0].data : null;
+  viewer.follow(only && only.ended ? only.id : null);
 }
 
 // The diagram at the cursor's time, or at the latest step while no cursor was placed.
@@ -186,7 +205,7 @@ async function refreshRigs() {
       return `<span class="chip ${cls}" data-rig="${r.kind}">${r.kind}: ${what}</span>`;
     }).join("");
     form.fill(info.rigs, info.presets);
-    if (info.viewer_url) { $("viewer-line").hidden = false; $("viewer-link").href = info.viewer_url; }
+    if (info.viewer_url) viewer.setUrl(info.viewer_url);
   } catch (err) { notify(`rig: ${err.message}`, true); }
 }
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -148,7 +149,7 @@ def test_live_trial_from_the_form_then_zoom_hover_links_notes_and_estop(
 def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
     from playwright.sync_api import expect
 
-    server = ServerProcess(tmp_path / "log.sqlite").start()
+    server = ServerProcess(tmp_path / "log.sqlite", viewer=True).start()
     page = browser.new_page(viewport={"width": 1920, "height": 1080})
     try:
         with server.client() as c:
@@ -187,6 +188,22 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         k = replay["neuron_names"].index("lift_object")
         shown = num(page, "#diagram [data-name=lift_object] circle", "data-activity")
         assert shown == pytest.approx(step["activities"][k], abs=0.001)
+        expect(page.locator("#viewer-panel iframe")).to_have_attribute("src", re.compile("http"))
+        page.wait_for_function(  # the 3D scene follows the cursor
+            "(t) => Math.abs(Number(document.querySelector('#viewer-panel').dataset.t) - t) < 0.01",
+            arg=step["t"],
+        )
+        scene = httpx.get(f"{server.url}/viewer").json()
+        assert scene["mode"] == "replay" and scene["trial_id"] == 1
+        assert scene["grasper"] == pytest.approx([step["x_g"], step["y_g"], step["z_g"]], abs=1e-6)
+        slider = page.frame_locator("#viewer-panel iframe").get_by_role("slider")
+        slider.focus()  # the scene's own slider moves the dashboard's cursor
+        slider.press("Home")
+        for _ in range(3):
+            slider.press("ArrowRight")
+        page.wait_for_function(
+            "Math.abs(Number(document.querySelector('#view').dataset.cursor) - 0.3) < 0.051"
+        )
 
         expect(page.locator("#plot-neurons")).to_be_hidden()  # the explorer plots any neuron
         page.click("#explorer-box summary")

@@ -29,6 +29,13 @@ def test_viewer_binds_loopback_and_reports_the_port_it_really_got() -> None:
                 (0.15, 0.15, -0.335),
             )
             step = {
+                "t": 1.0,
+                "phase": 3,
+                "activities": [],
+                "p_muscle": 4.0,
+                "p_jaw1": 1.0,
+                "p_jaw2": 1.0,
+                "p_jaw3": 1.0,
                 "x_g": 0.05,
                 "y_g": -0.02,
                 "z_g": -0.3,
@@ -38,11 +45,11 @@ def test_viewer_binds_loopback_and_reports_the_port_it_really_got() -> None:
                 "obj_z": -0.31,
             }
             viewer.show_step(step, force=True)
-            assert viewer._hub.position == pytest.approx((0.05, -0.02, -0.285))
+            assert viewer.snapshot()["grasper"] == pytest.approx((0.05, -0.02, -0.3))
             assert viewer._object.position == pytest.approx((0.01, 0.0, -0.31))
             moved = {**step, "x_g": 0.2}
             viewer.show_step(moved)  # within 1/20 s of the last update: throttled
-            assert viewer._hub.position[0] == pytest.approx(0.05)
+            assert viewer.snapshot()["grasper"][0] == pytest.approx(0.05)
         finally:
             viewer.stop()
 

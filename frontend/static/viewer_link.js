@@ -1,0 +1,67 @@
+// The embedded viser scene, tied both ways to the dashboard's cursor: the cursor of a
+// finished trial moves the scene's replay, and the scene's own slider moves the cursor.
+import { api, send } from "/static/api.js";
+
+const SEND_EVERY_MS = 100;
+const POLL_MS = 500;
+
+export class ViewerLink {
+  // moveCursor(trialId, t) places the dashboard's cursor; frame is the panel with the iframe.
+  constructor(frame, moveCursor) {
+    this.frame = frame;
+    this.moveCursor = moveCursor;
+    this.url = null;
+    this.trialId = null;
+    this.pending = null;
+    this.lastSent = 0;
+    this.revision = -1;
+    setInterval(() => this.poll(), POLL_MS);
+  }
+
+  setUrl(url) {
+    if (!url || url === this.url) return;
+    this.url = url;
+    this.frame.querySelector("iframe").src = url;
+    this.frame.querySelector("a").href = url;
+  }
+
+  // The dashboard shows trial `id` (finished: replayable) or none.
+  follow(id) { this.trialId = id; }
+
+  cursor(t) {
+    if (!this.url || this.trialId == null) return;
+    this.pending = t;
+    const wait = SEND_EVERY_MS - (performance.now() - this.lastSent);
+    if (this.timer) return;
+    this.timer = setTimeout(() => this.flush(), Math.max(wait, 0));
+  }
+
+  async flush() {
+    this.timer = null;
+    if (this.pending == null || this.trialId == null) return;
+    const t = this.pending;
+    this.pending = null;
+    this.lastSent = performance.now();
+    try {
+      const state = await send("PUT", "/viewer/replay", { trial_id: this.trialId, t: Math.max(t, 0) });
+      this.revision = state.revision;
+      this.frame.dataset.t = state.t;
+    } catch (err) {
+      this.frame.dataset.error = err.message;
+    }
+  }
+
+  async poll() {
+    if (!this.url || this.trialId == null || document.hidden) return;
+    try {
+      const state = await api("/viewer");
+      this.frame.dataset.mode = state.mode;
+      if (state.source === "viewer" && state.revision !== this.revision && state.trial_id === this.trialId) {
+        this.revision = state.revision;
+        this.moveCursor(state.trial_id, state.t);
+      }
+    } catch (err) {
+      this.frame.dataset.error = err.message;
+    }
+  }
+}
