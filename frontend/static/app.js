@@ -57,7 +57,7 @@ const viewerPanel = document.createElement("figure");
 viewerPanel.className = "panel";
 viewerPanel.id = "viewer-panel";
 viewerPanel.hidden = true;
-viewerPanel.innerHTML = `<figcaption>3D view (viser; its slider and this cursor move together)<a target="_blank" rel="noopener">open on its own</a></figcaption><iframe title="3D view of the rig"></iframe>`;
+viewerPanel.innerHTML = `<figcaption>3D view (viser)<a target="_blank" rel="noopener">open on its own</a></figcaption><iframe title="3D view of the rig"></iframe>`;
 $("plots").appendChild(viewerPanel);
 const viewer = new ViewerLink(viewerPanel, (id, t) => {
   const first = view.runs()[0];
