@@ -5,6 +5,7 @@ import { Chart } from "/static/charts.js";
 import { StartForm } from "/static/form.js";
 import { NetworkView, stepAt } from "/static/network.js";
 import { PANELS } from "/static/panels.js";
+import { renderRigPanel } from "/static/rig_panel.js";
 import { TrialData } from "/static/trial_data.js";
 import { objectName, phaseTable, settingsTable, summaryTable } from "/static/trial_view.js";
 import { TrialsList } from "/static/trials_list.js";
@@ -205,6 +206,7 @@ async function refreshRigs() {
       return `<span class="chip ${cls}" data-rig="${r.kind}">${r.kind}: ${what}</span>`;
     }).join("");
     form.fill(info.rigs, info.presets);
+    if ($("rig-box").open) await renderRigPanel($("rig-panel"), info.rigs);
     if (info.viewer_url) viewer.setUrl(info.viewer_url);
   } catch (err) { notify(`rig: ${err.message}`, true); }
 }
@@ -241,6 +243,7 @@ async function init() {
   $("abort").addEventListener("click", abortShown);
   $("estop").addEventListener("click", estop);
   $("note-form").addEventListener("submit", saveNote);
+  $("rig-box").addEventListener("toggle", refreshRigs);
   window.addEventListener("popstate", fromAddress);
   await Promise.all([refreshRigs(), list.refresh()]);
   fromAddress();
