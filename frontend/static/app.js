@@ -87,7 +87,7 @@ function render(rebuild) {
     if (rebuild || !chart.plot) chart.build();
     else chart.update();
   }
-  renderHead(runs);
+  renderHead(runs, rebuild);
   showNetwork();
   viewerPanel.hidden = !runs.length || !viewer.url;
   const only = runs.length === 1 ? runs[0].data : null;
@@ -104,7 +104,8 @@ function showNetwork() {
   $("network-time").textContent = index >= 0 ? `at t = ${ts[index].toFixed(1)} s of trial ${first.data.id}` : "";
 }
 
-function renderHead(runs) {
+// The header and tables; the summary and settings change only when a trial starts or ends.
+function renderHead(runs, rebuild) {
   const first = runs[0];
   $("links").hidden = !first;
   $("align-box").hidden = runs.length < 2;
@@ -124,8 +125,10 @@ function renderHead(runs) {
   $("svg-link").href = `/trials/${t.id}/figure.svg${compare}`;
   $("pdf-link").href = `/trials/${t.id}/figure.pdf${compare}`;
   $("phase-table").innerHTML = phaseTable(runs, state.phaseNames);
-  $("summary-table").innerHTML = summaryTable(runs);
-  $("settings-table").innerHTML = settingsTable(runs);
+  if (rebuild) {
+    $("summary-table").innerHTML = summaryTable(runs);
+    $("settings-table").innerHTML = settingsTable(runs);
+  }
 }
 
 function dataFor(id) {

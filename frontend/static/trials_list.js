@@ -60,7 +60,11 @@ export class TrialsList {
   async refresh() {
     try {
       const [page, notes] = await Promise.all([api(`/trials?limit=${FETCH_LIMIT}`), api("/notes")]);
-      this.trials = page.items.map((t) => ({ ...t, note: notes[t.id] || "" }));
+      const trials = page.items.map((t) => ({ ...t, note: notes[t.id] || "" }));
+      const key = JSON.stringify([page.total, trials]);
+      if (key === this.key) return; // unchanged: leave the rows (and the frame budget) alone
+      this.key = key;
+      this.trials = trials;
       this.total = page.total;
       this.render();
     } catch (err) {

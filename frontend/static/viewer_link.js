@@ -4,6 +4,7 @@ import { api, send } from "/static/api.js";
 
 const SEND_EVERY_MS = 100;
 const POLL_MS = 500;
+const ECHO_MS = 400; // a cursor move that came from the scene is not sent back to it
 
 export class ViewerLink {
   // moveCursor(trialId, t) places the dashboard's cursor; frame is the panel with the iframe.
@@ -15,6 +16,7 @@ export class ViewerLink {
     this.pending = null;
     this.lastSent = 0;
     this.revision = -1;
+    this.mutedUntil = 0;
     setInterval(() => this.poll(), POLL_MS);
   }
 
@@ -29,7 +31,7 @@ export class ViewerLink {
   follow(id) { this.trialId = id; }
 
   cursor(t) {
-    if (!this.url || this.trialId == null) return;
+    if (!this.url || this.trialId == null || performance.now() < this.mutedUntil) return;
     this.pending = t;
     const wait = SEND_EVERY_MS - (performance.now() - this.lastSent);
     if (this.timer) return;
@@ -58,6 +60,8 @@ export class ViewerLink {
       this.frame.dataset.mode = state.mode;
       if (state.source === "viewer" && state.revision !== this.revision && state.trial_id === this.trialId) {
         this.revision = state.revision;
+        this.mutedUntil = performance.now() + ECHO_MS;
+        this.pending = null;
         this.moveCursor(state.trial_id, state.t);
       }
     } catch (err) {

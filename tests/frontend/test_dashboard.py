@@ -131,12 +131,8 @@ def test_live_trial_from_the_form_then_zoom_hover_links_notes_and_estop(
         page.click("#trials-table button[data-key=status]")  # aborted before succeeded
         expect(page.locator("#trial-rows tr").first).to_have_attribute("data-id", "1")
 
-        shot = tmp_path / "dashboard.png"
-        page.screenshot(path=str(shot))
-        assert shot.stat().st_size > 20_000
-        if os.environ.get("GRASPER_UPDATE_SCREENSHOT") == "1":
-            shutil.copy(shot, ROOT / "docs" / "dashboard.png")
-        viewer = page.get_attribute("#viewer-link", "href")
+        page.screenshot(path=str(tmp_path / "trial-view-1280.png"))
+        viewer = page.get_attribute("#viewer-panel a", "href")
         assert viewer is not None and httpx.get(viewer).status_code == 200
 
         page.click("#estop")
@@ -175,6 +171,12 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         page.wait_for_function(
             "Number(document.querySelector('#plot-position').dataset.points) > 200"
         )
+        page.wait_for_timeout(1500)  # let the embedded 3D view draw its first frames
+        shot = tmp_path / "dashboard.png"  # the trial view, as in the README
+        page.screenshot(path=str(shot))
+        assert shot.stat().st_size > 20_000
+        if os.environ.get("GRASPER_UPDATE_SCREENSHOT") == "1":
+            shutil.copy(shot, ROOT / "docs" / "dashboard.png")
         over = page.locator("#plot-position .u-over").bounding_box()
         page.mouse.move(over["x"] + over["width"] * 0.25, over["y"] + 20)
         first = float(page.get_attribute("#view", "data-cursor") or "nan")
@@ -197,8 +199,10 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         assert scene["mode"] == "replay" and scene["trial_id"] == 1
         assert scene["grasper"] == pytest.approx([step["x_g"], step["y_g"], step["z_g"]], abs=1e-6)
         slider = page.frame_locator("#viewer-panel iframe").get_by_role("slider")
+        expect(slider).not_to_have_attribute("aria-disabled", "true")
         slider.focus()  # the scene's own slider moves the dashboard's cursor
         slider.press("Home")
+        page.wait_for_function("Number(document.querySelector('#view').dataset.cursor) < 0.051")
         for _ in range(3):
             slider.press("ArrowRight")
         page.wait_for_function(
