@@ -8,18 +8,18 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path, Query
+from fastapi import APIRouter, Query
 from fastapi.responses import Response
 
 from server.deps import SupervisorDep
 from server.errors import InvalidTrial
 from server.figure import FigureFormat, TrialSeries, render_figure
 from server.models import ErrorOut
+from server.routers.trials import TrialId
 
 router = APIRouter(tags=["trials"])
 MAX_TRIALS = 6
 MEDIA = {"svg": "image/svg+xml", "pdf": "application/pdf"}
-TrialId = Annotated[int, Path(ge=1, le=2**62, description="trial id")]
 
 
 def parse_ids(text: str) -> list[int]:

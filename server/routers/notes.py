@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
-
-from fastapi import APIRouter, Path
+from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
 from server import trial_notes
 from server.deps import MUTATION, SupervisorDep
-from server.models import ErrorOut
+from server.routers.trials import NOT_FOUND, TrialId
 
 router = APIRouter(tags=["trials"])
-NOT_FOUND: dict[int | str, dict[str, Any]] = {
-    404: {"model": ErrorOut, "description": "no such trial"}
-}
-TrialId = Annotated[int, Path(ge=1, le=2**62, description="trial id")]
 
 
 class NoteIn(BaseModel):
