@@ -4,7 +4,7 @@ import { describe, send } from "/static/api.js";
 
 const vec = (f, prefix) => ["x", "y", "z"].map((a) => Number(f.get(`${prefix}${a}`)));
 
-// The request body the form describes (only the fields the user set beyond the defaults).
+// The POST /trials body the form describes (sizes and masses converted to SI units).
 export function requestBody(form) {
   const f = new FormData(form);
   const custom = f.get("object") === "custom";

@@ -47,9 +47,15 @@ def test_no_operation_answers_with_a_server_error(tmp_path: Path) -> None:
             try:
                 fuzz()
             except Unsatisfiable:
-                # negative data for an operation without any input (GET /health, /rig)
+                # negative data for an operation without any input (GET /health, /rig, ...)
                 assert mode is schemathesis.GenerationMode.NEGATIVE
-                assert operation.path in ("/health", "/rig")
+                assert operation.path in (
+                    "/health",
+                    "/rig",
+                    "/notes",
+                    "/controller/network",
+                    "/viewer",
+                )
     finally:
         server.stop()
     log = server.log.read_text()
