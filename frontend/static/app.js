@@ -58,7 +58,8 @@ const viewerPanel = document.createElement("figure");
 viewerPanel.className = "panel";
 viewerPanel.id = "viewer-panel";
 viewerPanel.hidden = true;
-viewerPanel.innerHTML = `<figcaption>3D view (viser)<a target="_blank" rel="noopener">open on its own</a></figcaption><iframe title="3D view of the rig"></iframe>`;
+viewerPanel.innerHTML = `<figcaption>3D view (viser)<a target="_blank" rel="noopener">open on its own</a></figcaption>` +
+  `<button type="button" class="load">show the 3D view here</button><iframe title="3D view of the rig" hidden></iframe>`;
 $("plots").appendChild(viewerPanel);
 const viewer = new ViewerLink(viewerPanel, (id, t) => {
   const first = view.runs()[0];

@@ -1,10 +1,12 @@
 // The embedded viser scene, tied both ways to the dashboard's cursor: the cursor of a
 // finished trial moves the scene's replay, and the scene's own slider moves the cursor.
+// A WebGL scene costs the browser a frame loop, so it loads when asked (and stays on).
 import { api, send } from "/static/api.js";
 
 const SEND_EVERY_MS = 100;
 const POLL_MS = 500;
 const ECHO_MS = 400; // a cursor move that came from the scene is not sent back to it
+const REMEMBER = "grasper-3d-view";
 
 export class ViewerLink {
   // moveCursor(trialId, t) places the dashboard's cursor; frame is the panel with the iframe.
@@ -17,14 +19,24 @@ export class ViewerLink {
     this.lastSent = 0;
     this.revision = -1;
     this.mutedUntil = 0;
+    this.frame.querySelector("button.load").addEventListener("click", () => this.load());
     setInterval(() => this.poll(), POLL_MS);
   }
 
   setUrl(url) {
     if (!url || url === this.url) return;
     this.url = url;
-    this.frame.querySelector("iframe").src = url;
     this.frame.querySelector("a").href = url;
+    if (localStorage.getItem(REMEMBER) === "on") this.load();
+  }
+
+  load() {
+    if (!this.url) return;
+    localStorage.setItem(REMEMBER, "on");
+    const iframe = this.frame.querySelector("iframe");
+    iframe.hidden = false;
+    if (iframe.src !== `${this.url}/`) iframe.src = this.url;
+    this.frame.querySelector("button.load").hidden = true;
   }
 
   // The dashboard shows trial `id` (finished: replayable) or none.

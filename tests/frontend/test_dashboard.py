@@ -171,6 +171,7 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         page.wait_for_function(
             "Number(document.querySelector('#plot-position').dataset.points) > 200"
         )
+        page.click("#viewer-panel button.load")  # the scene loads on request
         page.wait_for_timeout(1500)  # let the embedded 3D view draw its first frames
         shot = tmp_path / "dashboard.png"  # the trial view, as in the README
         page.screenshot(path=str(shot))
