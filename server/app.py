@@ -17,9 +17,21 @@ from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
+from frontend.vendor import uplot_files
 from server import http_errors
 from server.request_guard import WILDCARD_HOSTS, RequestGuard, allowed_host_names
-from server.routers import calibrations, experiments, health, rig, stream, trials
+from server.routers import (
+    calibrations,
+    controller,
+    experiments,
+    figures,
+    health,
+    notes,
+    rig,
+    stream,
+    trials,
+    viewer,
+)
 from server.settings import ServerSettings
 from server.supervisor import Supervisor, software_version
 
@@ -51,9 +63,21 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     http_errors.install(app)
-    for module in (trials, stream, rig, health, calibrations, experiments):
+    for module in (
+        notes,
+        figures,
+        controller,
+        viewer,
+        trials,
+        stream,
+        rig,
+        health,
+        calibrations,
+        experiments,
+    ):
         app.include_router(module.router)
     app.mount("/static", StaticFiles(directory=str(STATIC_DIR)), name="static")
+    app.mount("/vendor/uplot", uplot_files(), name="uplot")
     app.mount("/docs-assets", StaticFiles(directory=str(DOCS_ASSETS)), name="docs-assets")
     app.add_middleware(
         RequestGuard,
