@@ -112,7 +112,8 @@ class TrialRequest(Strict):
 
 
 class PhaseSpanOut(BaseModel):
-    phase: int
+    phase: int = Field(description="1..9")
+    roman: str | None = Field(None, description="I..IX (absent in logs of older versions)")
     name: str
     start_t: float
     end_t: float

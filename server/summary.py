@@ -9,12 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from controllers import PHASE_NAMES as CONTROLLER_PHASES
 from server.pacing import DeadlinePacer
 from sim.episode import EpisodeResult
-
-PHASE_NAMES = dict(enumerate(CONTROLLER_PHASES, start=1))
-"""Phase numbers of the controller (docs/controller.md): I..VIII and IX (done)."""
+from sim.phases import phase_name, roman
 
 
 @dataclass
@@ -26,7 +23,8 @@ class PhaseSpan:
     def as_dict(self) -> dict[str, Any]:
         return {
             "phase": self.phase,
-            "name": PHASE_NAMES.get(self.phase, f"phase_{self.phase}"),
+            "roman": roman(self.phase),
+            "name": phase_name(self.phase),
             "start_t": self.start_t,
             "end_t": self.end_t,
             "duration_s": self.end_t - self.start_t,
