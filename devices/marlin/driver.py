@@ -9,7 +9,13 @@ enforced before anything is sent:
   the feedrate to the fastest one that keeps every axis under its limit.
 * Every operation returns what was actually sent.
 
-Limits, deadlines and result types live in ``devices.marlin.settings``.
+Limits, deadlines and result types live in ``devices.marlin.settings``. Each command's
+deadline comes from what it should take: the motion planned ahead of it (every move adds
+its length / feedrate) or, for G28, the full travel at homing speed.
+
+``latch_stop`` (called by ``quick_stop`` and ``emergency_stop``) refuses every later command
+that could move the carriage until ``connect``: queries (M114, M400, M105, M115) still go
+out, so the position can be read after a stop.
 
 After ``start`` mid-session the next operation raises ``BoardReset`` (the trial is aborted)
 and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``); the board then
@@ -39,7 +45,16 @@ from devices.marlin.settings import Capabilities, GantryLimits, MarlinTimeouts, 
 from devices.serial.stream import SerialStream, shut_down
 
 Vec3 = tuple[float, float, float]
-LONG_COMMANDS = ("G28", "G29", "M400", "M109", "M190")
+QUERIES = ("M114", "M400", "M105", "M115")
+"""What a latched (stopped) gantry still accepts: they read, they never move."""
+MOTION = ("G0", "G1", "G28")
+LATCHED_ALLOWED = (*QUERIES, "M410", "M112")
+
+
+def _allowed_when_latched(frame: bytes) -> bool:
+    """Whether a numbered line (``N<n> <command>*<checksum>``) may go out after a stop."""
+    parts = frame.decode("ascii", errors="replace").split(" ", 2)
+    return len(parts) > 1 and parts[1].split("*")[0] in LATCHED_ALLOWED
 
 
 class MarlinGantry:
@@ -57,8 +72,15 @@ class MarlinGantry:
         self.limits = limits or GantryLimits()
         self.timeouts = timeouts or MarlinTimeouts()
         self._clock = clock
+        t = self.timeouts
         self._host = MarlinHost(
-            max_resends=self.timeouts.max_resends, keepalive_s=self.timeouts.keepalive_s
+            name=f"the gantry on {port}",
+            max_resends=t.max_resends,
+            keepalive_s=t.keepalive_s,
+            retry_s=t.ack_s,
+            max_timeouts=t.max_timeouts,
+            busy_cap_s=t.busy_cap_s,
+            keepalive_required=t.keepalive_required,
         )
         self._decoder = LineDecoder()
         self._stream: SerialStream | None = None
@@ -73,6 +95,9 @@ class MarlinGantry:
         self._saw_start = False
         self._last_rx = 0.0
         self._requeries = 0
+        self._motion_end = 0.0
+        """When the motion planned so far should be over (clock time)."""
+        self._latched: str | None = None
         self.capabilities = Capabilities()
         self.homed = False
         self.target_mm: Vec3 | None = None
@@ -90,8 +115,19 @@ class MarlinGantry:
             "position_requeries": self._requeries,
         }
 
+    @property
+    def latched(self) -> bool:
+        return self._latched is not None
+
+    def latch_stop(self, reason: str) -> None:
+        """From now until ``connect``, refuse every command that could move the carriage."""
+        self._latched = self._latched or reason
+
     async def connect(self) -> Capabilities:
-        """Open the port and handshake; a failed or halted session is closed and reopened."""
+        """Open the port and handshake; a failed or halted session is closed and reopened.
+
+        Clears the stop latch."""
+        self._latched = None
         if self._stream is not None:
             if self._failure is None and self._halted is None:
                 return self.capabilities
@@ -112,6 +148,7 @@ class MarlinGantry:
 
     async def home(self) -> str:
         await self._execute("G28")
+        self._motion_end = self._clock()
         self.homed = True
         self.target_mm = await self._query_position()
         return "G28"
@@ -131,7 +168,11 @@ class MarlinGantry:
         xs, ys, zs = (round(v, 3) for v in target)
         feed_mm_min = math.floor(feed * 600.0) / 10.0  # round down: never above the limit
         command = f"G1 X{xs:.3f} Y{ys:.3f} Z{zs:.3f} F{feed_mm_min:.1f}"
+        start = self.target_mm
         await self._execute(command)
+        if start is not None:
+            length = math.dist(start, (xs, ys, zs))
+            self._motion_end = max(self._clock(), self._motion_end) + length / feed
         self.target_mm = (xs, ys, zs)
         return SentMove(xs, ys, zs, feed_mm_min, command)
 
@@ -154,6 +195,7 @@ class MarlinGantry:
     async def settled_position(self) -> Vec3:
         """Wait for the planner to empty (M400), then read the position (M114)."""
         await self._execute("M400")
+        self._motion_end = self._clock()
         self.target_mm = await self._query_position()
         return self.target_mm
 
@@ -163,8 +205,12 @@ class MarlinGantry:
         return self.target_mm
 
     async def quick_stop(self) -> str:
-        """M410: abort all planned moves; out of band when the firmware has the emergency parser."""
+        """M410: abort all planned moves; out of band when the firmware has the emergency parser.
+
+        Latches the stop: nothing that moves is sent afterwards until ``connect``."""
+        self.latch_stop("quick stop (M410)")
         self.homed = False
+        self._motion_end = self._clock()
         if self.capabilities.emergency_parser:
             self._write_out_of_band("M410")
         else:
@@ -173,6 +219,7 @@ class MarlinGantry:
 
     async def emergency_stop(self) -> str:
         """M112: the firmware halts and needs a reset (reopen the port)."""
+        self.latch_stop("emergency stop (M112)")
         if self.capabilities.emergency_parser:
             self._write_out_of_band("M112")
         else:
@@ -199,12 +246,22 @@ class MarlinGantry:
         raise ProtocolError(f"M114 replies did not contain a position: {reply.lines}")
 
     async def _execute(self, command: str) -> Reply:
+        self._check_latch(command)
         async with self._lock:
+            self._check_latch(command)
             self._check_usable()
             if self._needs_handshake:
                 await self._await_banner(started=True)  # let the reboot's output drain first
                 await self._handshake()
             return await self._transact(command)
+
+    def _check_latch(self, command: str) -> None:
+        word = command.split()[0]
+        if self._latched is not None and word not in LATCHED_ALLOWED:
+            raise NotConnected(
+                f"the gantry on {self.port} is stopped ({self._latched}); {word} was not sent;"
+                " reconnect to move again"
+            )
 
     def _check_usable(self) -> None:
         if self._stream is None:
@@ -251,10 +308,17 @@ class MarlinGantry:
             self._pending_reset = None
             return
 
+    def _deadline_s(self, command: str) -> float:
+        """What ``command`` should take (motion planned ahead of it, G28's travel) + margin."""
+        t = self.timeouts
+        if command.split()[0] == "G28":
+            expected = self.limits.homing_time_s()
+        else:
+            expected = max(0.0, self._motion_end - self._clock())
+        return t.ack_s + t.motion_factor * expected
+
     async def _transact(self, command: str) -> Reply:
-        timeout = (
-            self.timeouts.long_s if command.split()[0] in LONG_COMMANDS else self.timeouts.ack_s
-        )
+        timeout = self._deadline_s(command)
         if self._failure is not None:
             raise self._failure
         waiter: asyncio.Future[Reply] = asyncio.get_running_loop().create_future()
@@ -268,7 +332,15 @@ class MarlinGantry:
                     self._apply(self._host.expire(self._clock()))
                     continue
                 await asyncio.wait({waiter}, timeout=remaining)
-            return waiter.result()
+            reply = waiter.result()
+            if self._latched is not None and command.split()[0] in MOTION:
+                # Planned after the stop reached the board: stop it again, now it is queued.
+                self._stop_again()
+                raise NotConnected(
+                    f"the gantry on {self.port} was stopped ({self._latched}) while"
+                    f" {command!r} was in flight; it was stopped again"
+                )
+            return reply
         finally:
             self._waiter = None
             if self._host.busy:
@@ -288,7 +360,18 @@ class MarlinGantry:
             raise self._failure or NotConnected(f"the gantry on {self.port} is not connected")
         self._write(self._host.out_of_band(command))
 
+    def _stop_again(self) -> None:
+        if self.capabilities.emergency_parser:
+            self._write_out_of_band("M410")
+
     def _apply(self, outcome: Outcome) -> None:
+        if self._latched is not None and any(not _allowed_when_latched(d) for d in outcome.write):
+            # Never (re)transmit a command that moves after the stop latched.
+            self._host.abandon()
+            self._fail_waiter(
+                NotConnected(f"the gantry on {self.port} is stopped; a retransmission was dropped")
+            )
+            return
         for data in outcome.write:
             self._write(data)
         if outcome.reply is not None and self._waiter is not None and not self._waiter.done():
@@ -321,6 +404,7 @@ class MarlinGantry:
                 self._last_rx = self._clock()
                 for line in self._decoder.feed(data):
                     self._apply(self._host.feed(line, self._clock()))
+                self._host.heard(self._last_rx, line_in_progress=self._decoder.pending)
         except NotConnected as exc:
             self._failure = NotConnected(f"the gantry on {self.port} disconnected: {exc}")
             self._fail_waiter(self._failure)

@@ -10,15 +10,24 @@ kept in a resend buffer. The rules (SPEC section 5, and how Marlin actually beha
   ``n`` is the line after the one in flight, concludes the firmware already executed it
   (its ``ok`` was lost) and completes it without sending it twice. Line numbers make
   execution exactly-once: Marlin refuses a line that is not last + 1.
+* Each command gets its own deadline (the driver derives it from what the command should
+  take). A reply still arriving (its lines, or a line cut mid-way) pushes it to at least
+  ``retry_s`` after the last byte (a slow, dripping reply is not a timeout), ``echo:busy`` to at least ``keepalive_s`` after the
+  keep-alive. With ``keepalive_required`` (Marlin's HOST_KEEPALIVE_FEATURE, on by default,
+  reports busy every 2 s) a board silent for ``keepalive_s`` is late whatever the deadline.
+  Nothing extends a command past ``busy_cap_s`` after its own deadline: a board answering
+  busy (or noise) forever is given up on with ``DeviceTimeout``.
 * A deadline that passes without ``ok`` retransmits the line on the wire (the answer to a
-  dropped ``ok``); ``echo:busy`` pushes the deadline out. Both count against
-  ``max_resends`` consecutive retransmissions, after which the command fails.
+  dropped ``ok``) with the short ``retry_s`` deadline, at most ``max_timeouts`` times, then
+  ``DeviceTimeout``. Every retransmission also counts against ``max_resends`` consecutive
+  ones (a resend storm fails with ``ProtocolError``). Lines already received are kept.
 * Commands sent out of band (M112/M410 through Marlin's emergency parser) are also queued
   by the firmware as no-ops that answer ``ok`` later; those stray ``ok`` are swallowed.
 * ``M110`` is never completed by a resend request (the firmware accepts it whatever its
   number, so the request concerns an older line): it is sent again.
-* ``start`` means the board rebooted (BoardReset); ``Error:Printer halted`` means it
-  halted (DeviceHalted).
+* ``start`` means the board rebooted (BoardReset); a well-formed halt line
+  (``Error:Printer halted...``) means it halted (DeviceHalted). Garbled lines (noise that
+  looks like neither) are skipped and counted.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ from devices.marlin.lines import (
     Chatter,
     Data,
     FirmwareError,
+    Garbled,
     Halted,
     Ok,
     ResendRequest,
@@ -68,6 +78,9 @@ class _InFlight:
     wire: int
     timeout_s: float
     deadline: float
+    give_up_at: float
+    last_heard: float
+    timeouts: int = 0
     lines: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     retransmissions: int = 0
@@ -78,15 +91,37 @@ class _InFlight:
 
 
 class MarlinHost:
-    def __init__(self, *, max_resends: int = 5, keepalive_s: float = 5.0, history: int = 32):
+    def __init__(
+        self,
+        *,
+        name: str = "the gantry",
+        max_resends: int = 5,
+        keepalive_s: float = 5.0,
+        retry_s: float = 3.0,
+        max_timeouts: int = 2,
+        busy_cap_s: float = 30.0,
+        keepalive_required: bool = True,
+        history: int = 32,
+    ):
+        self.name = name
         self.max_resends = max_resends
         self.keepalive_s = keepalive_s
+        self.retry_s = retry_s
+        self.max_timeouts = max_timeouts
+        self.busy_cap_s = busy_cap_s
+        self.keepalive_required = keepalive_required
         self._history = history
         self._buffer: dict[int, bytes] = {}
         self._next = 0
         self._current: _InFlight | None = None
         self._stray_oks = 0
-        self.stats = {"retransmissions": 0, "resend_requests": 0, "stale_oks": 0, "chatter": 0}
+        self.stats = {
+            "retransmissions": 0,
+            "resend_requests": 0,
+            "stale_oks": 0,
+            "chatter": 0,
+            "garbled_lines": 0,
+        }
 
     @property
     def busy(self) -> bool:
@@ -94,7 +129,17 @@ class MarlinHost:
 
     @property
     def deadline(self) -> float | None:
-        return self._current.deadline if self._current else None
+        return self._effective_deadline(self._current) if self._current else None
+
+    def _effective_deadline(self, current: _InFlight) -> float:
+        deadline = current.deadline
+        if self.keepalive_required:
+            deadline = min(deadline, current.last_heard + self.keepalive_s)
+        return min(deadline, current.give_up_at)
+
+    @property
+    def in_flight(self) -> str | None:
+        return self._current.command if self._current else None
 
     @property
     def next_line_number(self) -> int:
@@ -115,8 +160,28 @@ class MarlinHost:
         self._buffer[number] = data
         self._buffer.pop(number - self._history, None)
         self._next = number + 1
-        self._current = _InFlight(command, number, number, timeout_s, now + timeout_s)
+        self._current = _InFlight(
+            command,
+            number,
+            number,
+            timeout_s,
+            now + timeout_s,
+            give_up_at=now + timeout_s + self.busy_cap_s,
+            last_heard=now,
+        )
         return data
+
+    def heard(self, now: float, *, line_in_progress: bool) -> None:
+        """Bytes arrived: the board is alive. A line still arriving (a slow, dripping reply)
+        pushes the deadline out; complete chatter lines do not (a lost ``ok`` stays lost)."""
+        current = self._current
+        if current is not None:
+            current.last_heard = now
+            if line_in_progress:
+                self._extend(current, now)
+
+    def _extend(self, current: _InFlight, now: float) -> None:
+        current.deadline = max(current.deadline, now + self.retry_s)
 
     def out_of_band(self, command: str) -> bytes:
         """An unnumbered emergency-parser command; its later no-op ``ok`` is swallowed."""
@@ -148,6 +213,9 @@ class MarlinHost:
         if isinstance(event, Chatter):
             self.stats["chatter"] += 1
             return Outcome()
+        if isinstance(event, Garbled):
+            self.stats["garbled_lines"] += 1
+            return Outcome()
         if current is None:
             if isinstance(event, Ok):
                 if self._stray_oks:
@@ -155,6 +223,7 @@ class MarlinHost:
                 else:
                     self.stats["stale_oks"] += 1
             return Outcome()
+        current.last_heard = max(current.last_heard, now)
         if isinstance(event, Busy):
             current.deadline = max(current.deadline, now + self.keepalive_s)
             return Outcome()
@@ -164,6 +233,7 @@ class MarlinHost:
         if isinstance(event, Data):
             if current.wire == current.line_number and current.after_ok is None:
                 current.lines.append(event.line)
+                self._extend(current, now)  # the reply is arriving: its ok follows
             return Outcome()
         if isinstance(event, ResendRequest):
             return self._on_resend(current, event.line_number)
@@ -172,16 +242,35 @@ class MarlinHost:
     def expire(self, now: float) -> Outcome:
         """The deadline passed without an ``ok``: act on a pending request or retransmit."""
         current = self._current
-        if current is None or now < current.deadline:
+        if current is None or now < self._effective_deadline(current):
             return Outcome()
         target = current.after_ok if current.after_ok is not None else current.wire
         current.after_ok = None
         if target > current.line_number:
             return self._complete(current, Ok())
-        outcome = self._send(current, target, now)
+        what = f"{current.command!r} (line {current.line_number})"
+        if now >= current.give_up_at:
+            self._current = None
+            return Outcome(
+                error=DeviceTimeout(
+                    f"{self.name} gave no 'ok' for {what} within {current.timeout_s:.1f} s and"
+                    f" {self.busy_cap_s:.1f} s of keep-alives after it; gave up"
+                )
+            )
+        current.timeouts += 1
+        if current.timeouts > self.max_timeouts:
+            self._current = None
+            return Outcome(
+                error=DeviceTimeout(
+                    f"{self.name} did not answer {what}: silent for"
+                    f" {now - current.last_heard:.1f} s after {self.max_timeouts}"
+                    " retransmissions"
+                )
+            )
+        outcome = self._send(current, target, now, timeout_s=self.retry_s)
         if outcome.error is not None:
             outcome.error = DeviceTimeout(
-                f"no 'ok' for {current.command!r} (line {current.line_number}) after"
+                f"no 'ok' from {self.name} for {what} after"
                 f" {current.consecutive - 1} retransmissions"
             )
         return outcome
@@ -224,7 +313,14 @@ class MarlinHost:
             return self._send(current, current.wire + 1, now, counts=False)
         return self._complete(current, ok)
 
-    def _send(self, current: _InFlight, number: int, now: float, counts: bool = True) -> Outcome:
+    def _send(
+        self,
+        current: _InFlight,
+        number: int,
+        now: float,
+        counts: bool = True,
+        timeout_s: float | None = None,
+    ) -> Outcome:
         if counts:
             current.consecutive += 1
             current.retransmissions += 1
@@ -238,9 +334,9 @@ class MarlinHost:
                     )
                 )
         current.wire = number
-        if number == current.line_number:
-            current.lines.clear()
-        current.deadline = now + current.timeout_s
+        current.deadline = now + (current.timeout_s if timeout_s is None else timeout_s)
+        current.give_up_at = max(current.give_up_at, current.deadline + self.busy_cap_s)
+        current.last_heard = now
         return Outcome(write=[self._buffer[number]])
 
     def _complete(self, current: _InFlight, ok: Ok) -> Outcome:

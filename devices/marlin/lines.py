@@ -41,6 +41,11 @@ class LineDecoder:
         self._overflowed = False
         self.discarded_lines = 0
 
+    @property
+    def pending(self) -> bool:
+        """True while part of a line has arrived and its newline has not."""
+        return bool(self._buffer.strip())
+
     def feed(self, data: bytes) -> list[str]:
         self._buffer.extend(data)
         lines: list[str] = []
@@ -110,6 +115,13 @@ class FirmwareError:
 
 
 @dataclass(frozen=True, slots=True)
+class Garbled:
+    """A line that starts like a halt or error (``!!``) but is not of that form: noise."""
+
+    line: str
+
+
+@dataclass(frozen=True, slots=True)
 class Chatter:
     """Unsolicited output the host ignores: ``echo:`` lines, temperatures, ``//action:``."""
 
@@ -123,11 +135,18 @@ class Data:
     line: str
 
 
-MarlinEvent = Ok | ResendRequest | Busy | BoardStarted | Halted | FirmwareError | Chatter | Data
+MarlinEvent = (
+    Ok | ResendRequest | Busy | BoardStarted | Halted | FirmwareError | Garbled | Chatter | Data
+)
 
 _RESEND = re.compile(r"^(?:Resend:\s*|rs\s+N?)(\d+)", re.IGNORECASE)
 _OK_FIELD = re.compile(r"\b([NPB])(\d+)\b")
 _TEMPERATURE = re.compile(r"^(?:T\d?|B):\s*-?\d")
+_HALT_WORDS = r"(?:printer\s+)?(?:halted|killed|kill\(\)|kill\s+called)"
+_HALT_ERROR = re.compile(rf"^Error:\s*{_HALT_WORDS}[\w .,:;()!'-]*$", re.IGNORECASE)
+_HALT_BANG = re.compile(rf"^!!\s*{_HALT_WORDS}[\w .,:;()!'-]*$", re.IGNORECASE)
+_ERROR_TEXT = re.compile(r"^Error:[\w .,:;()!'\"+*/=<>#-]*$")
+"""Marlin's error lines are words, numbers and punctuation; anything else is noise."""
 
 
 def classify(line: str) -> MarlinEvent:
@@ -142,11 +161,12 @@ def classify(line: str) -> MarlinEvent:
     lowered = line.lower()
     if "busy:" in lowered and (lowered.startswith("echo:busy") or lowered.startswith("busy")):
         return Busy(line.split("busy:", 1)[1].strip())
-    if line.startswith("Error:") or line.startswith("!!"):
-        message = line.removeprefix("Error:").removeprefix("!!").strip()
-        if "halted" in lowered or "kill" in lowered or line.startswith("!!"):
-            return Halted(message)
-        return FirmwareError(message)
+    if _HALT_ERROR.match(line) or _HALT_BANG.match(line):
+        return Halted(line.removeprefix("Error:").removeprefix("!!").strip())
+    if line.startswith("!!") or (line.startswith("Error:") and not _ERROR_TEXT.match(line)):
+        return Garbled(line)
+    if line.startswith("Error:"):
+        return FirmwareError(line.removeprefix("Error:").strip())
     if line.startswith("echo:") or line.startswith("//") or _TEMPERATURE.match(line):
         return Chatter(line)
     return Data(line)

@@ -22,7 +22,7 @@ FAST_MARLIN = VirtualMarlinSettings(
 )
 FAST_REGULATOR = VirtualRegulatorSettings(latency_s=0.002, jaw_tau_s=0.05, muscle_tau_s=0.1)
 FAST_TIMEOUTS = MarlinTimeouts(
-    ack_s=0.4, long_s=5.0, keepalive_s=0.5, banner_s=0.5, banner_quiet_s=0.05
+    ack_s=0.4, keepalive_s=0.5, busy_cap_s=3.0, banner_s=0.5, banner_quiet_s=0.05
 )
 
 

@@ -156,6 +156,12 @@ async def test_quick_stop_aborts_the_move_in_flight(
     await gantry.quick_stop()
     *_, z = await waiting
     assert 0.5 < z < 3.0
+    sent = len(hardware.gantry.executed)
+    with pytest.raises(NotConnected, match=r"stopped \(quick stop \(M410\)\); G1 was not sent"):
+        await gantry.move(0.0, 0.0, 0.0)  # the stop is latched until the next connect
+    await asyncio.sleep(0.05)
+    assert hardware.gantry.executed[sent:] == []
+    await gantry.connect()
     assert await gantry.move(0.0, 0.0, 0.0)  # the stray ok of the queued no-op is swallowed
     assert await gantry.settled_position() == (0.0, 0.0, 0.0)
 

@@ -131,10 +131,12 @@ def test_consecutive_resends_are_capped() -> None:
 
 
 def test_timeouts_are_capped_as_device_timeout() -> None:
-    host = MarlinHost(max_resends=1)
+    host = MarlinHost(max_timeouts=1, retry_s=0.5)
     started(host)
     assert host.expire(1.0).write
-    assert isinstance(host.expire(2.0).error, DeviceTimeout)
+    assert host.expire(1.4).error is None  # a retransmission has the short retry deadline
+    error = host.expire(1.5).error
+    assert isinstance(error, DeviceTimeout) and "did not answer 'G1 X1'" in str(error)
 
 
 def test_resend_of_an_older_line_replays_from_there() -> None:
