@@ -8,14 +8,18 @@ Regulator -> host, after every valid command: ``>!``, a type byte (0: four littl
 float32 pressures in psi; 1: ASCII text), a length byte, the payload, ``!<``.
 
 Both decoders resynchronise: a header that does not lead to a well-formed frame (bad type,
-bad length, wrong trailer) costs one byte and the search for ``>!`` resumes.
+bad length, a text longer than ``MAX_TEXT_BYTES``, wrong trailer) costs one byte and the
+search for ``>!`` resumes; so does a header whose frame is still incomplete when a complete
+frame starts inside it.
 """
 
 from __future__ import annotations
 
 import struct
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import Generic, TypeVar
 
 from devices.errors import SafetyLimitExceeded
 
@@ -23,6 +27,9 @@ HEADER = b">!"
 TRAILER = b"!<"
 SETPOINT_FULL_SCALE_PSI = 12.0
 PORT_COUNT = 4
+MAX_TEXT_BYTES = 64
+"""Longest text payload a regulator frame may carry (its banner is 27 bytes); a header
+announcing more is a false header."""
 
 
 class Port(IntEnum):
@@ -121,6 +128,7 @@ class TextFrame:
 
 
 ReplyFrame = PressureFrame | TextFrame
+F = TypeVar("F")
 
 
 def encode_pressures(psi: tuple[float, float, float, float]) -> bytes:
@@ -129,89 +137,122 @@ def encode_pressures(psi: tuple[float, float, float, float]) -> bytes:
 
 
 def encode_text(text: str) -> bytes:
-    payload = text.encode("ascii", errors="replace")[:255]
+    payload = text.encode("ascii", errors="replace")[:MAX_TEXT_BYTES]
     return HEADER + bytes([1, len(payload)]) + payload + TRAILER
 
 
-class _FrameBuffer:
+_INCOMPLETE = "incomplete"
+_INVALID = "invalid"
+
+
+class _FrameBuffer(ABC, Generic[F]):
+    """The resynchronising search both decoders share.
+
+    A header that does not lead to a well-formed frame (bad type, bad length, wrong
+    trailer) costs one byte. A header whose frame is still incomplete is dropped too as
+    soon as a complete, valid frame starts at a later header inside it: a real frame never
+    contains another, so the first header was noise (e.g. one announcing 240 bytes).
+    """
+
     def __init__(self) -> None:
         self.buffer = bytearray()
         self.skipped_bytes = 0
+
+    @abstractmethod
+    def _frame_at(self, i: int) -> tuple[F, int] | str:
+        """The frame starting at ``buffer[i]`` (a header) and its end, or why not."""
+
+    def feed_frames(self, data: bytes) -> list[F]:
+        self.buffer.extend(data)
+        frames: list[F] = []
+        while self._seek_header():
+            found = self._frame_at(0)
+            if found == _INVALID:
+                self._skip(1)
+                continue
+            if found == _INCOMPLETE:
+                later = self._later_frame()
+                if later is None:
+                    break
+                self._skip(later)
+                continue
+            assert not isinstance(found, str)
+            frame, end = found
+            del self.buffer[:end]
+            frames.append(frame)
+        return frames
+
+    def _later_frame(self) -> int | None:
+        j = self.buffer.find(HEADER, 1)
+        while j >= 0:
+            if not isinstance(self._frame_at(j), str):
+                return j
+            j = self.buffer.find(HEADER, j + 1)
+        return None
 
     def _seek_header(self) -> bool:
         start = self.buffer.find(HEADER)
         if start < 0:
             keep = 1 if self.buffer.endswith(HEADER[:1]) else 0
-            self.skipped_bytes += len(self.buffer) - keep
-            del self.buffer[: len(self.buffer) - keep]
+            self._skip(len(self.buffer) - keep)
             return False
-        self.skipped_bytes += start
-        del self.buffer[:start]
+        self._skip(start)
         return True
 
-    def _reject(self) -> None:
-        self.skipped_bytes += 1
-        del self.buffer[:1]
+    def _skip(self, count: int) -> None:
+        self.skipped_bytes += count
+        del self.buffer[:count]
 
 
-class ReplyDecoder(_FrameBuffer):
+class ReplyDecoder(_FrameBuffer[ReplyFrame]):
     """Regulator -> host frames from a byte stream."""
 
     def feed(self, data: bytes) -> list[ReplyFrame]:
-        self.buffer.extend(data)
-        frames: list[ReplyFrame] = []
-        while self._seek_header():
-            if len(self.buffer) < 4:
-                break
-            kind, length = self.buffer[2], self.buffer[3]
-            if kind not in (0, 1) or (kind == 0 and length != 16):
-                self._reject()
-                continue
-            end = 4 + length
-            if len(self.buffer) < end + 2:
-                break
-            if self.buffer[end : end + 2] != TRAILER:
-                self._reject()
-                continue
-            payload = bytes(self.buffer[4:end])
-            del self.buffer[: end + 2]
-            if kind == 0:
-                a, b, c, d = struct.unpack("<4f", payload)
-                frames.append(PressureFrame((a, b, c, d)))
-            else:
-                frames.append(TextFrame(payload.decode("ascii", errors="replace")))
-        return frames
+        return self.feed_frames(data)
+
+    def _frame_at(self, i: int) -> tuple[ReplyFrame, int] | str:
+        buf = self.buffer
+        if len(buf) < i + 4:
+            return _INCOMPLETE
+        kind, length = buf[i + 2], buf[i + 3]
+        if kind not in (0, 1) or (kind == 0 and length != 16) or length > MAX_TEXT_BYTES:
+            return _INVALID
+        end = i + 4 + length
+        if len(buf) < end + 2:
+            return _INCOMPLETE
+        if buf[end : end + 2] != TRAILER:
+            return _INVALID
+        payload = bytes(buf[i + 4 : end])
+        if kind == 0:
+            a, b, c, d = struct.unpack("<4f", payload)
+            return PressureFrame((a, b, c, d)), end + 2
+        return TextFrame(payload.decode("ascii", errors="replace")), end + 2
 
 
-class CommandDecoder(_FrameBuffer):
+class CommandDecoder(_FrameBuffer[RegulatorCommand]):
     """Host -> regulator frames from a byte stream (the virtual regulator's side)."""
 
     def feed(self, data: bytes) -> list[RegulatorCommand]:
-        self.buffer.extend(data)
-        commands: list[RegulatorCommand] = []
-        while self._seek_header():
-            if len(self.buffer) < 4:
-                break
-            b0, b1 = self.buffer[2], self.buffer[3]
-            codes = (b0 & 0xF, b0 >> 4, b1 & 0xF, b1 >> 4)
-            if any(code > Action.IGNORE for code in codes):
-                self._reject()
-                continue
-            actions = tuple(Action(code) for code in codes)
-            count = sum(a.takes_setpoint for a in actions)
-            end = 4 + count
-            if len(self.buffer) < end + 2:
-                break
-            if self.buffer[end : end + 2] != TRAILER:
-                self._reject()
-                continue
-            values = iter(self.buffer[4:end])
-            setpoints = tuple(next(values) if a.takes_setpoint else None for a in actions)
-            del self.buffer[: end + 2]
-            commands.append(
-                RegulatorCommand(
-                    (actions[0], actions[1], actions[2], actions[3]),
-                    (setpoints[0], setpoints[1], setpoints[2], setpoints[3]),
-                )
-            )
-        return commands
+        return self.feed_frames(data)
+
+    def _frame_at(self, i: int) -> tuple[RegulatorCommand, int] | str:
+        buf = self.buffer
+        if len(buf) < i + 4:
+            return _INCOMPLETE
+        b0, b1 = buf[i + 2], buf[i + 3]
+        codes = (b0 & 0xF, b0 >> 4, b1 & 0xF, b1 >> 4)
+        if any(code > Action.IGNORE for code in codes):
+            return _INVALID
+        actions = tuple(Action(code) for code in codes)
+        end = i + 4 + sum(a.takes_setpoint for a in actions)
+        if len(buf) < end + 2:
+            return _INCOMPLETE
+        if buf[end : end + 2] != TRAILER:
+            return _INVALID
+        values = iter(buf[i + 4 : end])
+        setpoints = tuple(next(values) if a.takes_setpoint else None for a in actions)
+        command = RegulatorCommand(
+            (actions[0], actions[1], actions[2], actions[3]),
+            (setpoints[0], setpoints[1], setpoints[2], setpoints[3]),
+        )
+        return command, end + 2

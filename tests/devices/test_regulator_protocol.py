@@ -8,6 +8,7 @@ import pytest
 
 from devices.errors import SafetyLimitExceeded
 from devices.regulator.protocol import (
+    MAX_TEXT_BYTES,
     Action,
     CommandDecoder,
     Port,
@@ -84,3 +85,29 @@ def test_command_decoder_roundtrip_and_resync() -> None:
     decoder = CommandDecoder()
     noisy = b"\xff>!\x06" + b">!\x06\x77\x10XX" + encode_command(command)
     assert decoder.feed(noisy) == [command]
+
+
+@pytest.mark.parametrize("length", [16, 40, 64, 240])
+def test_a_false_text_header_does_not_hide_the_real_frame(length: int) -> None:
+    """Noise that looks like a text header announcing ``length`` bytes, then a real reply:
+    the reply is decoded at once, not after ``length`` more bytes that never come."""
+    good = encode_pressures((3.0, 1.0, 1.0, 1.0))
+    decoder = ReplyDecoder()
+    assert decoder.feed(b">!\x01" + bytes([length]) + good) == [
+        PressureFrame((3.0, 1.0, 1.0, 1.0))
+    ]
+    assert decoder.skipped_bytes == 4
+    assert decoder.feed(good) == [PressureFrame((3.0, 1.0, 1.0, 1.0))]
+
+
+def test_a_false_header_split_across_reads_resyncs_once_the_real_frame_completes() -> None:
+    good = encode_pressures((0.5, 1.0, 1.5, 2.0))
+    decoder = ReplyDecoder()
+    assert decoder.feed(b"\x00>!\x01\xf0" + good[:10]) == []
+    assert decoder.feed(good[10:]) == [PressureFrame((0.5, 1.0, 1.5, 2.0))]
+
+
+def test_text_longer_than_the_maximum_is_a_false_header() -> None:
+    decoder = ReplyDecoder()
+    too_long = b">!\x01" + bytes([MAX_TEXT_BYTES + 1]) + b"x" * (MAX_TEXT_BYTES + 1) + b"!<"
+    assert decoder.feed(too_long + encode_text("ok")) == [TextFrame("ok")]
