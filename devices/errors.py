@@ -10,7 +10,7 @@ Everything a driver, a virtual firmware or a rig raises derives from ``DeviceErr
     ├── SafetyLimitExceeded   a command outside the configured workspace, speed or pressure
     ├── DeviceHalted          the firmware halted (M112 / ``Error:Printer halted``)
     ├── PreparationFailed     jaw preparation did not settle within tolerance in time
-    └── PneumaticFault        a pneumatic port misbehaves (sensor dropout, leak, stuck valve)
+    └── PneumaticFault        a port misbehaves (dropout, leak, stuck valve, over-pressure)
 
 ``ConfigurationError`` (also a ``ValueError``) is raised for inconsistent settings before
 anything is sent.
@@ -52,7 +52,12 @@ class PreparationFailed(DeviceError):
 
 
 class PneumaticFault(DeviceError):
-    """A pneumatic port misbehaves: its sensor drops out, a held jaw leaks, a valve sticks."""
+    """A pneumatic port misbehaves: its sensor drops out, a held jaw leaks, a valve sticks,
+    a port reads above its limit. ``ports`` are the regulator ports (numbers) to vent."""
+
+    def __init__(self, message: str, *, ports: tuple[int, ...] = ()) -> None:
+        super().__init__(message)
+        self.ports = ports
 
 
 class ConfigurationError(DeviceError, ValueError):

@@ -9,9 +9,17 @@ muscle's pressure to its radial contraction through the calibration's inverse.
 
 ``send`` clips to the workspace and to what the gantry can travel in
 ``move_fraction`` of a control period at its axis speed limits, so that the next
-``read`` (M400 + M114, as on the authors' rig) does not wait on motion. On any driver
-failure the rig makes itself safe (gantry quick-stopped, muscle vented, jaws held) and
-re-raises the typed error; a held jaw that loses pressure is a leak (PneumaticFault).
+``read`` (M400 + M114, as on the authors' rig) does not wait on motion. ``read`` and
+``send`` each finish within the control period plus ``step_margin_s`` or fail with
+``DeviceTimeout`` naming the device that did not answer. Every reading passes the
+pneumatic watchdogs (over-pressure, leak, stuck valve: ``devices.regulator.watchdogs``).
+
+On any failure the rig makes itself safe (gantry quick-stopped, muscle and any faulty
+port vented, jaws held) and re-raises the typed error. ``stop`` latches both drivers
+first, so that from then until ``connect`` nothing that moves or adds air is sent, and
+runs once per connection: later calls return at once (or re-raise the first fault if the
+stop could not reach a device). The clock (``Observation.t``) restarts at ``connect``
+and at ``start_clock``, which a trial calls at its start.
 """
 
 from __future__ import annotations
@@ -24,13 +32,21 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, TypeVar
 
+from devices.bounded import both_within
 from devices.calibration import ForceProxy, MuscleCalibration
-from devices.errors import DeviceError, NotConnected, PneumaticFault, SafetyLimitExceeded
+from devices.errors import (
+    DeviceError,
+    DeviceTimeout,
+    NotConnected,
+    PneumaticFault,
+    SafetyLimitExceeded,
+)
 from devices.frame import GantryFrame
 from devices.marlin.driver import MarlinGantry
 from devices.marlin.settings import GantryLimits, MarlinTimeouts
-from devices.regulator.driver import PneumaticRegulator, PressureLimits, Pressures
+from devices.regulator.driver import PneumaticRegulator, PressureLimits
 from devices.regulator.protocol import JAWS, Action, Port
+from devices.regulator.watchdogs import PneumaticWatchdogs, WatchdogSettings
 from devices.rig import DEFAULT_WORKSPACE, Command, Observation, RigDescription, RigKind, Workspace
 
 Vec3 = tuple[float, float, float]
@@ -46,14 +62,17 @@ class HardwareRigSettings:
     move_fraction: float = 0.5
     """Share of a period a step's move may take: it must end before the next read
     (read ~25 ms + send ~13 ms come first), or M400 would stall the loop."""
+    step_margin_s: float = 1.0
+    """A read or a send may take the control period plus this; then ``DeviceTimeout``."""
+    stop_timeout_s: float = 1.0
+    """How long ``stop`` waits for each device to confirm (the stop itself goes out at once)."""
     home_on_connect: bool = True
     prepare_jaws_on_connect: bool = True
     jaw_target_psig: float = 1.0
     jaw_tolerance_psig: float = 0.05
     jaw_timeout_s: float = 10.0
     force_proxy: ForceProxy = field(default_factory=ForceProxy)
-    leak_tolerance_psig: float = 0.3
-    """A held jaw reading this far below its baseline is leaking."""
+    watchdogs: WatchdogSettings = field(default_factory=WatchdogSettings)
     calibration: MuscleCalibration = field(default_factory=MuscleCalibration)
     name: str = "cr10-s5 + soft grasper"
 
@@ -72,10 +91,13 @@ class HardwareRig:
         self.settings = settings or HardwareRigSettings()
         self._kind = kind
         self._proxies = [self.settings.force_proxy] * 3
-        self._jaws_held = False
+        self._watchdogs = PneumaticWatchdogs(self.settings.watchdogs)
         self._opened = False
         self._position_m: Vec3 | None = None
         self._t0 = time.monotonic()
+        self._stop: asyncio.Future[list[DeviceError]] | None = None
+        """The one stop of this connection (its errors), once it has begun."""
+        self._vent: tuple[Port, ...] = (Port.MUSCLE,)
         self.failure: DeviceError | None = None
         """The error that made the rig go safe, until the next ``connect``."""
 
@@ -130,6 +152,9 @@ class HardwareRig:
 
     async def connect(self) -> None:
         self.failure = None
+        self._stop = None
+        self._vent = (Port.MUSCLE,)
+        self._watchdogs.reset()
         await self._guard(self._connect)
 
     async def _connect(self) -> None:
@@ -145,17 +170,32 @@ class HardwareRig:
                 s.jaw_target_psig, tolerance_psig=s.jaw_tolerance_psig, timeout_s=s.jaw_timeout_s
             )
             self._proxies = [replace(s.force_proxy, baseline_psig=p) for p in held.jaws]
-            self._jaws_held = True
+            self._watchdogs.hold_jaws(held.jaws)
         self._position_m = s.frame.to_m(await self.gantry.settled_position())
+        self.start_clock()
+
+    def start_clock(self) -> None:
+        """Restart ``Observation.t`` at 0 now (``connect`` does; so does each trial's start)."""
         self._t0 = time.monotonic()
+
+    @property
+    def _step_limit_s(self) -> float:
+        return self.settings.control_period_s + self.settings.step_margin_s
 
     async def read(self) -> Observation:
         return await self._guard(self._read)
 
     async def _read(self) -> Observation:
         self._check_usable()
-        position_mm, pressures = await _both(self.gantry.settled_position(), self.regulator.read())
-        self._check_leaks(pressures)
+        position_mm, pressures = await both_within(
+            (
+                (f"the gantry on {self.gantry.port}", self.gantry.settled_position()),
+                (f"the regulator on {self.regulator.port}", self.regulator.read()),
+            ),
+            self._step_limit_s,
+            "read",
+        )
+        self._watchdogs.check(pressures, time.monotonic())
         position = self.settings.frame.to_m(position_mm)
         self._position_m = position
         f1, f2, f3 = (
@@ -180,10 +220,18 @@ class HardwareRig:
             raise SafetyLimitExceeded(f"command {command} is not finite; nothing was sent")
         target = self._reachable(self.settings.workspace.clip(command.position))
         target_mm = self.gantry.limits.clip(self.settings.frame.to_mm(target))
-        move, muscle = await _both(
-            self.gantry.move(*target_mm),
-            self.regulator.set_muscle_contraction(command.radial_contraction_mm),
+        move, muscle = await both_within(
+            (
+                (f"the gantry on {self.gantry.port}", self.gantry.move(*target_mm)),
+                (
+                    f"the regulator on {self.regulator.port}",
+                    self.regulator.set_muscle_contraction(command.radial_contraction_mm),
+                ),
+            ),
+            self._step_limit_s,
+            "send",
         )
+        self._watchdogs.set_point(Port.MUSCLE, muscle.pressure_psig)
         x, y, z = self.settings.frame.to_m((move.x, move.y, move.z))
         return Command(x, y, z, muscle.contraction_mm)
 
@@ -204,46 +252,50 @@ class HardwareRig:
             raise SafetyLimitExceeded(f"advance needs a finite dt >= 0, got {dt}")
 
     async def stop(self) -> None:
+        """Latch both drivers, then quick-stop the gantry and vent while holding the jaws.
+
+        Runs once per connection; a later call waits for that one and returns (or raises
+        the first fault, if the stop could not reach a device)."""
         if not self._opened:
             return  # never connected (or closed): there is nothing to make safe
-        errors: list[DeviceError] = []
-        for step in (self.gantry.quick_stop, self._vent_muscle_hold_jaws):
-            try:
-                await asyncio.wait_for(step(), timeout=2.0)
-            except DeviceError as exc:
-                errors.append(exc)
-            except TimeoutError:
-                errors.append(NotConnected(f"{step.__name__} did not finish in 2 s"))
-        self._position_m = None
+        if self._stop is None:
+            self.gantry.latch_stop("the rig was stopped")
+            self.regulator.latch_safe("the rig was stopped")
+            self._watchdogs.stop_regulating()
+            self._stop = asyncio.ensure_future(self._make_safe())
+        errors = await asyncio.shield(self._stop)
         if errors:
-            raise errors[0]
+            raise self.failure or errors[0]
+
+    async def _make_safe(self) -> list[DeviceError]:
+        timeout = self.settings.stop_timeout_s
+        results = await asyncio.gather(
+            _within(self.gantry.quick_stop(), timeout, f"the gantry on {self.gantry.port}"),
+            _within(self._vent_and_hold(), timeout, f"the regulator on {self.regulator.port}"),
+            return_exceptions=True,
+        )
+        self._position_m = None
+        errors = [r for r in results if isinstance(r, BaseException)]
+        for error in errors:
+            if not isinstance(error, DeviceError):
+                raise error
+        return [e for e in errors if isinstance(e, DeviceError)]
 
     async def close(self) -> None:
         if self.gantry.connected or self.regulator.connected:
             with contextlib.suppress(DeviceError):
                 await self.stop()
         self._opened = False
-        self._jaws_held = False
         await self.gantry.close()
         await self.regulator.close()
 
-    async def _vent_muscle_hold_jaws(self) -> Any:
-        return await self.regulator.send(
-            {Port.MUSCLE: Action.OPEN, **dict.fromkeys(JAWS, Action.HOLD)}
-        )
+    async def _vent_and_hold(self) -> Any:
+        vent = dict.fromkeys(self._vent, Action.OPEN)
+        return await self.regulator.send({**dict.fromkeys(JAWS, Action.HOLD), **vent})
 
     def _check_usable(self) -> None:
         if self.failure is not None:
             raise NotConnected(f"the rig went safe after a failure ({self.failure}); reconnect")
-
-    def _check_leaks(self, pressures: Pressures) -> None:
-        if not self._jaws_held:
-            return
-        for jaw, proxy, p in zip(JAWS, self._proxies, pressures.jaws, strict=True):
-            if p < proxy.baseline_psig - self.settings.leak_tolerance_psig:
-                raise PneumaticFault(
-                    f"{jaw.name} leaks: {p:.3f} psig while held at {proxy.baseline_psig:.3f} psig"
-                )
 
     async def _guard(self, operation: Callable[[], Awaitable[T]]) -> T:
         try:
@@ -251,26 +303,15 @@ class HardwareRig:
         except DeviceError as exc:
             if self.failure is None:
                 self.failure = exc
+                if isinstance(exc, PneumaticFault):
+                    self._vent = (Port.MUSCLE, *(Port(p) for p in exc.ports))
                 with contextlib.suppress(DeviceError):
                     await self.stop()
             raise
 
 
-async def _both(first: Awaitable[Any], second: Awaitable[Any]) -> tuple[Any, Any]:
-    """Run two driver calls concurrently; on a failure cancel the other and raise the first."""
-    tasks = [asyncio.ensure_future(first), asyncio.ensure_future(second)]
+async def _within(call: Awaitable[T], timeout_s: float, device: str) -> T:
     try:
-        _, pending = await asyncio.wait(tasks, return_when=asyncio.FIRST_EXCEPTION)
-    except BaseException:
-        for task in tasks:
-            task.cancel()
-        await asyncio.gather(*tasks, return_exceptions=True)
-        raise
-    for task in pending:
-        task.cancel()
-    await asyncio.gather(*pending, return_exceptions=True)
-    errors = [t.exception() for t in tasks if not t.cancelled()]  # retrieves every one
-    for error in errors:
-        if error is not None:
-            raise error
-    return tasks[0].result(), tasks[1].result()
+        return await asyncio.wait_for(call, timeout=timeout_s)
+    except TimeoutError:
+        raise DeviceTimeout(f"{device} did not confirm the stop within {timeout_s:.1f} s") from None

@@ -8,6 +8,10 @@ returns at once because its time passes by itself and the caller paces it).
 
 Every rig must leave the grasper safe on ``stop``: gantry stopped, closure muscle vented,
 jaw valves held closed.
+
+The clock: ``Observation.t`` counts from ``connect`` and restarts at 0 on ``start_clock``.
+A rig kept open across trials (hardware) is connected long before a trial, so every trial
+calls ``start_clock`` at its start: its times and its time limit count from there.
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ class Observation:
     """One reading of the rig, as the controller and the logs see it."""
 
     t: float
-    """Rig time in seconds since ``connect``."""
+    """Rig time in seconds since the rig's clock started: ``connect`` or ``start_clock``."""
     grasper: Vec3
     """Grasper reference point (centre between the jaws), metres."""
     jaw_forces: Vec3
@@ -104,6 +108,9 @@ class Rig(Protocol):
 
     async def connect(self) -> None:
         """Open the rig and bring it to a ready state (homed, jaws prepared)."""
+
+    def start_clock(self) -> None:
+        """Restart the rig's clock: the next reads' ``t`` counts from now."""
 
     async def read(self) -> Observation:
         """Return the current observation."""

@@ -27,9 +27,34 @@ from devices.regulator.virtual import VirtualRegulator, VirtualRegulatorSettings
 from devices.world import EmptyWorld, VirtualWorld
 
 FAULTS = {
-    "gantry": ("drop_ok", "resend", "garbage", "busy_stall", "board_reset", "disconnect"),
-    "regulator": ("garbage", "partial", "disconnect", "stuck_valve", "leak", "sensor_dropout"),
+    "gantry": (
+        "drop_ok",
+        "resend",
+        "garbage",
+        "busy_stall",
+        "board_reset",
+        "disconnect",
+        "silent",
+        "busy_forever",
+        "drip",
+    ),
+    "regulator": (
+        "garbage",
+        "partial",
+        "disconnect",
+        "stuck_valve",
+        "leak",
+        "sensor_dropout",
+        "over_pressure",
+        "silent",
+    ),
 }
+PORT_FAULTS = ("stuck_valve", "leak", "sensor_dropout", "over_pressure")
+"""Persistent faults whose value names a regulator port (``regulator.leak=jaw2``)."""
+FLAG_FAULTS = ("silent", "busy_forever")
+"""Persistent faults without a value (``gantry.silent``)."""
+DRIP_MS = 5.0
+"""Default spacing of ``gantry.drip`` bytes (``gantry.drip=20`` sets 20 ms)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,8 +120,9 @@ class VirtualHardware:
             raise DeviceError(f"the virtual hardware thread crashed: {self.error!r}")
 
     def inject(self, spec: str) -> None:
-        """Arm a fault: ``device.fault`` or ``device.fault=value`` (count, or port for regulator
-        port faults); ``device.clear`` / ``clear`` disarm."""
+        """Arm a fault: ``device.fault`` or ``device.fault=value`` (a count; a port for the
+        regulator's port faults; milliseconds for ``drip``); ``device.clear`` / ``clear``
+        disarm."""
         spec = spec.strip()
         if spec == "clear":
             self.gantry.faults.clear()
@@ -114,7 +140,19 @@ class VirtualHardware:
             raise ConfigurationError(
                 f"unknown fault {fault!r} for {device}; known: {', '.join(FAULTS[device])}"
             )
-        if fault in switches.persistent:
+        if fault in FLAG_FAULTS:
+            if value:
+                raise ConfigurationError(f"fault {name!r} takes no value, got {value!r}")
+            switches.inject(fault, True)
+        elif fault == "drip":
+            try:
+                interval = float(value) if value else DRIP_MS
+            except ValueError as exc:
+                raise ConfigurationError(f"fault {spec!r} needs milliseconds") from exc
+            if not 0 < interval <= 1000:
+                raise ConfigurationError(f"fault {spec!r}: drip must be 0..1000 ms")
+            switches.inject(fault, interval)
+        elif fault in PORT_FAULTS:
             if not value:
                 raise ConfigurationError(f"fault {spec!r} needs a port, e.g. {name}=jaw2")
             try:

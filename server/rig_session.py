@@ -7,6 +7,11 @@ and e-stopped exactly like trials.
 State changes happen under ``_lock`` because the API (server loop) and the control loop
 (rig thread) both touch them. A trial is admitted or refused synchronously, before its
 row is written, so a refused request leaves nothing behind.
+
+Every wait on the rig is bounded, so that neither the e-stop's reply nor the server's
+shutdown waits on a hung device: making the rig safe gets ``MAKE_SAFE_WAIT_S``, the end of
+the running trial ``ESTOP_TRIAL_WAIT_S`` (e-stop; the trial still ends by itself, aborted,
+within its own step deadline) or ``SHUTDOWN_WAIT_S`` (shutdown).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import logging
 import threading
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 from devices.errors import DeviceError
 from devices.rig import RigDescription
@@ -26,7 +31,18 @@ from server.rig_loop import RigLoop
 from server.rig_providers import RigProvider
 from server.trial_store import TrialStore
 
+T = TypeVar("T")
 log = logging.getLogger(__name__)
+
+MAKE_SAFE_WAIT_S = 3.0
+ESTOP_TRIAL_WAIT_S = 3.0
+SHUTDOWN_WAIT_S = 5.0
+
+
+async def _bounded(future: asyncio.Future[T], timeout_s: float) -> bool:
+    """Wait up to ``timeout_s`` for ``future`` (never cancelling it); True when it is done."""
+    done, _ = await asyncio.wait({future}, timeout=timeout_s)
+    return bool(done)
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,19 +188,34 @@ class RigSession:
         for trial in queued:
             self.store.finish(trial.trial_id, "aborted", reason, None)
             trial.done.set_result(None)
-        failure: str | None = None
-        try:
-            await self.loop.run(self.provider.make_safe())
-        except (DeviceError, OSError) as exc:
-            failure = f"{type(exc).__name__}: {exc}"
-            self.last_error = failure
-            log.error("e-stop of rig %s failed: %s", self.kind, failure)
-        if active is not None:
-            await asyncio.wrap_future(active.done)
+        failure = await self._make_safe()
+        if active is not None and not await _bounded(
+            asyncio.wrap_future(active.done), ESTOP_TRIAL_WAIT_S
+        ):
+            log.error(
+                "trial %d is still ending %.0f s after the e-stop",
+                active.trial_id,
+                ESTOP_TRIAL_WAIT_S,
+            )
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
         detail = reason if failure is None else f"{reason}; making the rig safe failed: {failure}"
         self.store.record_event(self.kind, "estop", active.trial_id if active else None, detail)
         return sorted(ids), failure
+
+    async def _make_safe(self) -> str | None:
+        """Run the provider's stop on the rig loop, bounded; return why it failed, if it did."""
+        safe = asyncio.wrap_future(self.loop.submit(self.provider.make_safe()))
+        failure: str | None = None
+        if not await _bounded(safe, MAKE_SAFE_WAIT_S):
+            failure = f"the rig did not confirm it was safe within {MAKE_SAFE_WAIT_S:.0f} s"
+        elif (exc := safe.exception()) is not None:
+            if not isinstance(exc, DeviceError | OSError):
+                raise exc
+            failure = f"{type(exc).__name__}: {exc}"
+        if failure is not None:
+            self.last_error = failure
+            log.error("e-stop of rig %s failed: %s", self.kind, failure)
+        return failure
 
     async def close(self, reason: str) -> None:
         """Stop the running trial (it ends ``interrupted``), make the rig safe, end the thread."""
@@ -197,9 +228,16 @@ class RigSession:
             self.store.finish(trial.trial_id, "interrupted", reason, None)
         if active is not None:
             self._signal_abort(active, reason, "interrupted")
-            await asyncio.wrap_future(active.done)
-        try:
-            await self.loop.run(self.provider.close())
-        except (DeviceError, OSError) as exc:
+            if not await _bounded(asyncio.wrap_future(active.done), SHUTDOWN_WAIT_S):
+                log.error(
+                    "trial %d did not end within %.0f s of the shutdown",
+                    active.trial_id,
+                    SHUTDOWN_WAIT_S,
+                )
+                await self._make_safe()
+        closing = asyncio.wrap_future(self.loop.submit(self.provider.close()))
+        if not await _bounded(closing, SHUTDOWN_WAIT_S):
+            log.error("closing rig %s did not finish within %.0f s", self.kind, SHUTDOWN_WAIT_S)
+        elif (exc := closing.exception()) is not None:
             log.error("closing rig %s: %s", self.kind, exc)
-        self.loop.stop()
+        self.loop.stop(timeout=SHUTDOWN_WAIT_S)

@@ -6,7 +6,9 @@ naming the field. ``TrialJob.execute`` runs on the rig's loop: it loads the cont
 acquires the rig, records the full configuration, and drives ``sim.episode.run_episode``
 (the one step loop of the project) with the server's hooks: ``on_step`` logs (queued to
 the batched writer), broadcasts and updates the 3D view; ``pace`` is a ``DeadlinePacer``
-for real-time runs; ``stop`` is the abort event.
+for real-time runs; ``stop`` is the abort event. The rig's clock is restarted when the
+trial has its rig (``Rig.start_clock``): a hardware rig connected long before still logs
+the first step near t = 0, and the time limit counts from the trial's start.
 
 When the user gives no start position (sim), the grasper starts 3 cm above and 10 cm
 beside the object in x and y (the paper's start relative to its cube), mirrored where that
@@ -209,6 +211,7 @@ class TrialJob:
         try:
             controller = GrasperController.load()
             rig = await provider.acquire(self.task)
+            rig.start_clock()  # the trial's clock and time limit count from its own start
             names = list(controller.activities)
             config = {
                 **self.config,

@@ -17,6 +17,7 @@ must not block its loop runs the rig on a loop of its own.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -95,6 +96,12 @@ class SimRig:
             radial_contraction_mm=scene.contraction_mm(),
             object_position=scene.object_position(),
         )
+
+    def start_clock(self) -> None:
+        """Restart ``Observation.t`` at 0 now (a fresh rig's clock already reads 0)."""
+        self._t0 = self.scene.time
+        if self._obs is not None:
+            self._obs = replace(self._obs, t=0.0)
 
     async def read(self) -> Observation:
         if self._scene is None or self._obs is None:

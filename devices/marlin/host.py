@@ -12,9 +12,10 @@ kept in a resend buffer. The rules (SPEC section 5, and how Marlin actually beha
   execution exactly-once: Marlin refuses a line that is not last + 1.
 * Each command gets its own deadline (the driver derives it from what the command should
   take). A reply still arriving (its lines, or a line cut mid-way) pushes it to at least
-  ``retry_s`` after the last byte (a slow, dripping reply is not a timeout), ``echo:busy`` to at least ``keepalive_s`` after the
-  keep-alive. With ``keepalive_required`` (Marlin's HOST_KEEPALIVE_FEATURE, on by default,
-  reports busy every 2 s) a board silent for ``keepalive_s`` is late whatever the deadline.
+  ``retry_s`` after the last byte (a slow, dripping reply is not a timeout), ``echo:busy``
+  to at least ``keepalive_s`` after the keep-alive. With ``keepalive_required`` (Marlin's
+  HOST_KEEPALIVE_FEATURE, on by default, reports busy every 2 s) a board silent for
+  ``keepalive_s`` is late whatever the deadline.
   Nothing extends a command past ``busy_cap_s`` after its own deadline: a board answering
   busy (or noise) forever is given up on with ``DeviceTimeout``.
 * A deadline that passes without ``ok`` retransmits the line on the wire (the answer to a

@@ -14,7 +14,10 @@ Simplification: a reset keeps the carriage position (a real board would believe 
 Faults (``faults.inject(name, value)``): ``drop_ok`` (count: the next oks are not sent),
 ``resend`` (count: the next numbered lines fail their checksum), ``garbage`` (count: noise
 bursts in the output), ``busy_stall`` (count: the next command stalls ``stall_s``, reporting busy),
-``board_reset`` and ``disconnect`` (act at the next tick).
+``board_reset`` and ``disconnect`` (act at the next tick); persistent ``silent`` (nothing
+more is sent, as a dead board's TX line; commands are still received and executed),
+``busy_forever`` (the running command never ends, reporting busy) and ``drip`` (every
+output byte goes out alone, ``value`` milliseconds apart).
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ class VirtualMarlin:
         self.endpoint = PtyEndpoint()
         self.faults = FaultSwitches(
             counted=("drop_ok", "resend", "garbage", "busy_stall", "board_reset", "disconnect"),
-            persistent=(),
+            persistent=("silent", "busy_forever", "drip"),
         )
         self.executed: list[ExecutedCommand] = []
         """Every command the firmware executed, in order (what tests assert on)."""
@@ -83,6 +86,9 @@ class VirtualMarlin:
         self._next_report = 0.0
         self._now = 0.0
         self._pending_rx = b""
+        self._outbox = bytearray()
+        """Output held back by the ``drip`` fault, sent a byte at a time."""
+        self._next_drip = 0.0
 
     @property
     def path(self) -> str:
@@ -118,11 +124,14 @@ class VirtualMarlin:
         if not self._halted:
             self._process(now)
             self._chatter(now)
+        self._drip(now)
         if self.world is not None:
             self.world.set_carriage_mm(self._planner.position(now))
 
     def next_wake(self, now: float) -> float:
         times = [now + 0.02]
+        if self._outbox:
+            times.append(self._next_drip)
         if self._boot_at is not None:
             times.append(self._boot_at)
         run = self._running
@@ -217,7 +226,7 @@ class VirtualMarlin:
 
     def _step(self, run: _Running, now: float) -> bool:
         """Advance the running command; True once it is done (its ``ok`` may go out)."""
-        if now < run.ready_at or now < run.stall_until:
+        if now < run.ready_at or now < run.stall_until or self.faults.get("busy_forever"):
             return False
         word, *_ = run.command.split() or [""]
         word = word.upper()
@@ -287,6 +296,7 @@ class VirtualMarlin:
         self._rx.clear()
         self._pending_rx = b""
         self._running = None
+        self._outbox.clear()
         self._last_n = 0
         self._relative = False
         self._halted = False
@@ -312,7 +322,25 @@ class VirtualMarlin:
             noise = bytes(self._rng.randrange(0x80, 0x100) for _ in range(self._rng.randint(3, 24)))
             cut = self._rng.randrange(len(data))
             data = data[:cut] + noise + (b"\n" if self._rng.random() < 0.5 else b"") + data[cut:]
+        if self.faults.get("silent"):
+            return
+        if self._outbox or self.faults.get("drip"):
+            self._outbox += data
+            return
         self.endpoint.write(data)
+
+    def _drip(self, now: float) -> None:
+        """Send held-back output one byte per ``drip`` interval (all at once once cleared)."""
+        if not self._outbox or now < self._next_drip:
+            return
+        interval = self.faults.get("drip")
+        if not interval:
+            self.endpoint.write(bytes(self._outbox))
+            self._outbox.clear()
+            return
+        self.endpoint.write(bytes(self._outbox[:1]))
+        del self._outbox[:1]
+        self._next_drip = now + float(interval) / 1000.0  # type: ignore[arg-type]
 
     def _chatter(self, now: float) -> None:
         period = self.settings.temperature_report_s

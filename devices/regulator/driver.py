@@ -10,7 +10,10 @@ ranges: the muscle was swept to 12 psig, the jaws characterised up to 2.5 psig);
 pressure commands above them raise ``SafetyLimitExceeded``, the muscle contraction command
 clamps (to the calibration's valid range, then to the limit). Raw INFLATE (toward supply
 pressure, with no set-point) is refused. A jaw in contact may read above its limit: the
-rise is the contact, not a command.
+rise is the contact, not a command (the rig's watchdogs judge readings).
+
+``latch_safe`` (the rig's stop) refuses every later frame that could add air (any action
+but OPEN, HOLD and IGNORE) until ``connect``: vents, holds and reads still go out.
 """
 
 from __future__ import annotations
@@ -44,6 +47,9 @@ from devices.regulator.protocol import (
     make_command,
 )
 from devices.serial.stream import SerialStream, shut_down
+
+SAFE_ACTIONS = (Action.OPEN, Action.HOLD, Action.IGNORE)
+"""What a latched (stopped) regulator still sends: nothing that adds air."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +124,7 @@ class PneumaticRegulator:
         self._lock = asyncio.Lock()
         self._failure: DeviceError | None = None
         self._failed = asyncio.Event()
+        self._latched: str | None = None
         self.messages: list[str] = []
         """Text frames the regulator sent (its ready banner, diagnostics)."""
         self.stats = {"retries": 0, "invalid_readings": 0}
@@ -130,8 +137,19 @@ class PneumaticRegulator:
     def skipped_bytes(self) -> int:
         return self._decoder.skipped_bytes
 
+    @property
+    def latched(self) -> bool:
+        return self._latched is not None
+
+    def latch_safe(self, reason: str) -> None:
+        """From now until ``connect``, send nothing that adds air (vent, hold, read only)."""
+        self._latched = self._latched or reason
+
     async def connect(self, *, banner_s: float = 0.3) -> Pressures:
-        """Open the port (reopen it after a failure), wait for the banner, read once."""
+        """Open the port (reopen it after a failure), wait for the banner, read once.
+
+        Clears the stop latch."""
+        self._latched = None
         if self._stream is not None and self._failure is not None:
             await self.close()
         if self._stream is None:
@@ -171,9 +189,22 @@ class PneumaticRegulator:
                 )
         command = make_command(actions, setpoints)
         frame = encode_command(command)
+        self._check_latch(command)
         async with self._lock:
-            pressures = await self._transact(frame)
+            pressures = await self._transact(frame, command)
         return SentFrame(command, frame, pressures)
+
+    def _check_latch(self, command: RegulatorCommand) -> None:
+        unsafe = [
+            f"{port.name} {action.name}"
+            for port, action in zip(Port, command.actions, strict=True)
+            if action not in SAFE_ACTIONS
+        ]
+        if self._latched is not None and unsafe:
+            raise NotConnected(
+                f"the regulator on {self.port} is stopped ({self._latched});"
+                f" {', '.join(unsafe)} was not sent; reconnect to pressurise again"
+            )
 
     async def set_pressure(
         self, port: Port, psi: float, *, hold_at_setpoint: bool = False
@@ -239,10 +270,11 @@ class PneumaticRegulator:
         stream, self._stream = self._stream, None
         await shut_down(reader, stream)
 
-    async def _transact(self, frame: bytes) -> Pressures:
+    async def _transact(self, frame: bytes, command: RegulatorCommand) -> Pressures:
         invalid: str | None = None
         for attempt in range(self.retries + 1):
             self._check_usable()
+            self._check_latch(command)
             if attempt:
                 self.stats["retries"] += 1
             while not self._frames.empty():
@@ -261,11 +293,13 @@ class PneumaticRegulator:
                 a, b, c, d = reply.psi
                 return Pressures(a, (b, c, d), self._clock())
             self.stats["invalid_readings"] += 1
-            frame = encode_command(make_command({}))
+            command = make_command({})
+            frame = encode_command(command)
         if invalid is not None:
             raise PneumaticFault(f"regulator sensor dropout: {invalid}")
         raise DeviceTimeout(
-            f"the regulator on {self.port} did not answer after {self.retries + 1} attempts"
+            f"regulator dropout: the regulator on {self.port} sent no frame in"
+            f" {(self.retries + 1) * self.reply_timeout_s:.1f} s ({self.retries + 1} attempts)"
         )
 
     async def _next_frame(self) -> PressureFrame | None:

@@ -12,7 +12,9 @@ set-point.
 
 Faults (``faults.inject(name, value)``): counted ``garbage`` (noise before the next
 replies), ``partial`` (the next replies are cut short), ``disconnect``; persistent
-``stuck_valve``, ``leak``, ``sensor_dropout`` whose value is a port name or number.
+``stuck_valve``, ``leak``, ``sensor_dropout``, ``over_pressure`` (the port reads
+``over_pressure_psig`` whatever its air) whose value is a port name or number, and
+``silent`` (no more replies; commands are still executed).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class VirtualRegulatorSettings:
     noise_psig: float = 0.004
     leak_tau_s: float = 2.0
     latency_s: float = 0.004
+    over_pressure_psig: float = 20.0
     banner: str = "SoftGrasperController ready"
     force_proxy: ForceProxy = field(default_factory=ForceProxy)
     seed: int = 0
@@ -74,7 +77,7 @@ class VirtualRegulator:
         self.endpoint = PtyEndpoint()
         self.faults = FaultSwitches(
             counted=("garbage", "partial", "disconnect"),
-            persistent=("stuck_valve", "leak", "sensor_dropout"),
+            persistent=("stuck_valve", "leak", "sensor_dropout", "over_pressure", "silent"),
         )
         self.executed: list[ExecutedFrame] = []
         self._rng = random.Random(self.settings.seed)
@@ -179,9 +182,14 @@ class VirtualRegulator:
         dropout = self._faulty_port("sensor_dropout")
         if dropout is not None:
             noisy[dropout] = math.nan
+        high = self._faulty_port("over_pressure")
+        if high is not None:
+            noisy[high] = s.over_pressure_psig
         return (noisy[0], noisy[1], noisy[2], noisy[3])
 
     def _reply(self) -> None:
+        if self.faults.get("silent"):
+            return
         frame = encode_pressures(self._reported())
         if self.faults.take("partial"):
             frame = frame[: self._rng.randint(3, len(frame) - 1)]

@@ -93,9 +93,7 @@ def test_a_false_text_header_does_not_hide_the_real_frame(length: int) -> None:
     the reply is decoded at once, not after ``length`` more bytes that never come."""
     good = encode_pressures((3.0, 1.0, 1.0, 1.0))
     decoder = ReplyDecoder()
-    assert decoder.feed(b">!\x01" + bytes([length]) + good) == [
-        PressureFrame((3.0, 1.0, 1.0, 1.0))
-    ]
+    assert decoder.feed(b">!\x01" + bytes([length]) + good) == [PressureFrame((3.0, 1.0, 1.0, 1.0))]
     assert decoder.skipped_bytes == 4
     assert decoder.feed(good) == [PressureFrame((3.0, 1.0, 1.0, 1.0))]
 
