@@ -275,6 +275,9 @@ class MarlinGantry:
             raise error
 
     async def _await_banner(self, *, started: bool = False) -> None:
+        """Wait for the boot banner to end (quiet after ``start``), at most ``banner_s`` for
+        ``start`` and ``banner_s`` more for the quiet: a slow or chattering board then gets
+        the handshake anyway (its replies queue behind the rest of the banner)."""
         self._in_banner, self._saw_start = True, started
         start = self._clock()
         try:
@@ -282,7 +285,7 @@ class MarlinGantry:
                 now = self._clock()
                 if self._saw_start and now - self._last_rx >= self.timeouts.banner_quiet_s:
                     return
-                if not self._saw_start and now - start >= self.timeouts.banner_s:
+                if now - start >= self.timeouts.banner_s * (2 if self._saw_start else 1):
                     return
                 await asyncio.sleep(0.02)
             raise self._failure

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 from devices.errors import BoardReset, DeviceHalted, DeviceTimeout, ProtocolError
@@ -10,6 +12,9 @@ from devices.marlin.lines import (
     Busy,
     Chatter,
     Data,
+    FirmwareError,
+    Garbled,
+    Halted,
     LineDecoder,
     Ok,
     ResendRequest,
@@ -183,3 +188,89 @@ def test_resend_for_an_unknown_line_is_a_protocol_error() -> None:
     host = MarlinHost()
     started(host)
     assert isinstance(host.feed("Resend: 40", 0.1).error, ProtocolError)
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "Error:Printer halted. kill() called!",
+        "Error: Printer halted. kill() called!",
+        "!! Printer halted",
+        "!!halted",
+        "!! killed by M112",
+    ],
+)
+def test_well_formed_halt_lines_halt(line: str) -> None:
+    assert isinstance(classify(line), Halted)
+
+
+@pytest.mark.parametrize("line", ["!!", "!!x#Q7", "!!~{halted", "Error:\x7fkill"[:7] + "{}|~"])
+def test_garbage_that_looks_like_a_halt_is_garbled(line: str) -> None:
+    assert classify(line) == Garbled(line)
+
+
+def test_firmware_errors_stay_errors() -> None:
+    line = "Error:Line Number is not Last Line Number+1, Last Line: 4"
+    assert classify(line) == FirmwareError("Line Number is not Last Line Number+1, Last Line: 4")
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_random_floods_never_read_as_a_halt(seed: int) -> None:
+    """1 MB of random bytes, with ``!!`` at line starts made likely: never a halt, never a
+    board reset; the host skips and counts the garbled lines."""
+    rng = random.Random(seed)
+    flood = bytearray(rng.randbytes(1_000_000))
+    for i in range(0, len(flood) - 3, 997):
+        flood[i : i + 3] = b"\n!!"
+    decoder, host = LineDecoder(), MarlinHost()
+    host.start("M400", now=0.0, timeout_s=1e9)
+    events = [host.feed(line, 0.0) for line in decoder.feed(bytes(flood))]
+    assert not [e.error for e in events if isinstance(e.error, DeviceHalted)]
+    assert host.busy and host.stats["garbled_lines"] > 900
+
+
+def test_a_board_busy_forever_is_given_up_on() -> None:
+    host = MarlinHost(keepalive_s=2.0, busy_cap_s=10.0)
+    started(host, "M400")  # deadline 1 s
+    for k in range(1, 11):
+        host.feed("echo:busy: processing", float(k))
+        assert host.expire(float(k)).error is None
+    assert host.deadline == pytest.approx(11.0)  # capped at its deadline + busy_cap_s
+    error = host.expire(11.0).error
+    assert isinstance(error, DeviceTimeout) and "gave up" in str(error)
+
+
+def test_silence_after_keepalives_is_late_whatever_the_deadline() -> None:
+    host = MarlinHost(keepalive_s=2.0, retry_s=0.5)
+    line = host.start("G28", now=0.0, timeout_s=200.0)
+    host.feed("echo:busy: processing", 1.0)
+    assert host.deadline == pytest.approx(3.0)  # 2 s of silence after the last keep-alive
+    assert host.expire(3.0).write == [line]
+    assert host.expire(3.5).write == [line]  # retransmissions wait retry_s each
+    error = host.expire(4.0).error
+    assert isinstance(error, DeviceTimeout) and "after 2 retransmissions" in str(error)
+
+
+def test_without_required_keepalives_a_long_command_waits_its_deadline() -> None:
+    host = MarlinHost(keepalive_s=2.0, keepalive_required=False)
+    host.start("G28", now=0.0, timeout_s=200.0)
+    assert host.deadline == pytest.approx(200.0)
+
+
+def test_a_reply_still_arriving_extends_the_deadline_and_is_kept() -> None:
+    host = MarlinHost(retry_s=0.5)
+    started(host, "M115")  # deadline 1 s
+    for k, line in enumerate(["FIRMWARE_NAME:Marlin", "Cap:EEPROM:1", "Cap:EMERGENCY_PARSER:1"]):
+        host.feed(line, 0.8 + 0.4 * k)
+    host.heard(2.0, line_in_progress=True)  # half of the next line has arrived
+    assert host.expire(2.4).write == []
+    reply = host.feed("ok", 2.45).reply
+    assert reply is not None and len(reply.lines) == 3 and reply.retransmissions == 0
+
+
+def test_chatter_does_not_extend_the_deadline_of_a_lost_ok() -> None:
+    host = MarlinHost(retry_s=0.5)
+    line = started(host, "M114")
+    host.feed("T:25.00 /0.00 B:24.90 /0.00", 0.9)
+    host.heard(0.9, line_in_progress=False)
+    assert host.expire(1.0).write == [line]
