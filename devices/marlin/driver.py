@@ -116,6 +116,11 @@ class MarlinGantry:
         }
 
     @property
+    def lines_sent(self) -> int:
+        """How many numbered lines have gone out since the last ``M110 N0``."""
+        return self._host.next_line_number
+
+    @property
     def latched(self) -> bool:
         return self._latched is not None
 

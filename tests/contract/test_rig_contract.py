@@ -132,3 +132,21 @@ async def test_same_commands_give_same_observations(rig_case: RigCase) -> None:
                 log.append(await rig.read())
             logs.append(log)
     assert logs[0] == logs[1]
+
+
+async def test_the_clock_restarts_at_start_clock(rig_case: RigCase) -> None:
+    """A trial's clock starts at the trial, not at connect: a rig kept open across trials
+    (hardware) was connected long before. ``connect`` starts the clock, ``start_clock``
+    restarts it at 0 whatever time has passed since."""
+    async with rig_case.open() as rig:
+        await rig.connect()
+        assert (await rig.read()).t < 0.5
+        for _ in range(12):
+            await _advance(rig, 0.1)
+        before = await rig.read()
+        assert before.t >= 1.15
+        rig.start_clock()
+        first = await rig.read()
+        assert 0.0 <= first.t < 0.2
+        await _advance(rig, 0.5)
+        assert (await rig.read()).t == pytest.approx(first.t + 0.5, abs=0.15)

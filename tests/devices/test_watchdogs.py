@@ -1,0 +1,64 @@
+"""The pneumatic watchdogs, reading by reading (pure: no ports, no clock)."""
+
+from __future__ import annotations
+
+import pytest
+
+from devices.errors import PneumaticFault
+from devices.regulator.driver import Pressures
+from devices.regulator.protocol import Port
+from devices.regulator.watchdogs import PneumaticWatchdogs, WatchdogSettings
+
+
+def reading(muscle: float = 0.0, jaws: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> Pressures:
+    return Pressures(muscle, jaws, 0.0)
+
+
+def test_over_pressure_must_last_before_it_is_a_fault() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(over_pressure_s=0.3))
+    dogs.check(reading(muscle=20.0), now=0.0)
+    dogs.check(reading(muscle=20.0), now=0.2)
+    dogs.check(reading(muscle=5.0), now=0.3)  # a spike that ended: the count restarts
+    dogs.check(reading(muscle=20.0), now=0.4)
+    with pytest.raises(PneumaticFault, match="MUSCLE over-pressure") as fault:
+        dogs.check(reading(muscle=20.0), now=0.75)
+    assert fault.value.ports == (Port.MUSCLE,)
+
+
+def test_a_squeezed_jaw_is_not_over_pressure_until_its_own_limit() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(jaw_max_reading_psig=5.0, over_pressure_s=0.1))
+    for t in (0.0, 0.5, 1.0):
+        dogs.check(reading(jaws=(1.0, 4.9, 1.0)), now=t)
+    dogs.check(reading(jaws=(1.0, 5.5, 1.0)), now=1.1)
+    with pytest.raises(PneumaticFault, match="JAW2 over-pressure") as fault:
+        dogs.check(reading(jaws=(1.0, 5.5, 1.0)), now=1.25)
+    assert fault.value.ports == (Port.JAW2,)
+
+
+def test_a_held_jaw_that_loses_pressure_leaks() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(leak_tolerance_psig=0.3))
+    dogs.check(reading(jaws=(0.0, 0.0, 0.0)), now=0.0)  # nothing held yet: no judgement
+    dogs.hold_jaws((0.99, 1.0, 1.01))
+    dogs.check(reading(jaws=(0.8, 1.0, 1.0)), now=0.1)
+    with pytest.raises(PneumaticFault, match="JAW3 leaks: 0.600 psig while held at 1.010"):
+        dogs.check(reading(jaws=(0.8, 1.0, 0.6)), now=0.2)
+
+
+def test_a_set_point_that_is_neither_reached_nor_approached_is_a_stuck_valve() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(stuck_valve_s=1.0, min_progress_psig=0.1))
+    dogs.set_point(Port.MUSCLE, 8.0)
+    for t, p in [(0.0, 0.0), (0.5, 2.0), (1.0, 4.0), (1.5, 6.0), (2.0, 7.9)]:
+        dogs.check(reading(muscle=p), now=t)  # approaching, then reached
+    dogs.set_point(Port.MUSCLE, 2.0)
+    dogs.check(reading(muscle=7.95), now=2.5)
+    dogs.check(reading(muscle=7.9), now=2.9)
+    with pytest.raises(PneumaticFault, match=r"MUSCLE valve stuck: 7.90 psig against a 2.00"):
+        dogs.check(reading(muscle=7.9), now=3.05)
+
+
+def test_a_stopped_rig_judges_no_set_point() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(stuck_valve_s=0.5))
+    dogs.set_point(Port.MUSCLE, 8.0)
+    dogs.check(reading(muscle=0.0), now=0.0)
+    dogs.stop_regulating()
+    dogs.check(reading(muscle=0.0), now=5.0)
