@@ -40,7 +40,7 @@ def test_a_held_jaw_that_loses_pressure_leaks() -> None:
     dogs.check(reading(jaws=(0.0, 0.0, 0.0)), now=0.0)  # nothing held yet: no judgement
     dogs.hold_jaws((0.99, 1.0, 1.01))
     dogs.check(reading(jaws=(0.8, 1.0, 1.0)), now=0.1)
-    with pytest.raises(PneumaticFault, match="JAW3 leaks: 0.600 psig while held at 1.010"):
+    with pytest.raises(PneumaticFault, match=r"JAW3 leaks: 0\.600 psig while held at 1\.010"):
         dogs.check(reading(jaws=(0.8, 1.0, 0.6)), now=0.2)
 
 
