@@ -1,19 +1,24 @@
-"""Bring-up tools: ``grasper virtual-rig``, ``grasper gantry ...``, ``grasper regulator ...``.
+"""Bring-up tools: ``grasper gantry ...``, ``grasper regulator ...`` (and ``virtual-rig``).
 
-Every command prints JSON on stdout. Failures print ``{"error": <type>, "message": ...}``
-on stderr and exit non-zero: 3 safety limit (nothing was sent), 4 not connected (port
-missing or unplugged), 5 timeout, 6 halted, 7 preparation failed, 1 any other device
-error. Opening a Marlin port resets most boards (DTR): the position is then unknown
-until homed, hence ``move --home``.
+Every command prints JSON on stdout. Failures print ``{"error": <type>, "message": ...,
+"after": [what was done to leave the device safe]}`` on stderr and exit non-zero: 3 safety
+limit (nothing was sent), 4 not connected (port missing or unplugged), 5 timeout, 6 halted,
+7 preparation failed, 1 any other device error. Opening a Marlin port resets most boards
+(DTR): the position is then unknown until homed, hence ``move --home``.
+
+What each command leaves behind: the gantry commands leave the carriage stopped where the
+command ended (after a fault: quick-stopped, M410). ``regulator read`` changes nothing;
+``vent`` leaves every port open; ``prepare-jaws`` leaves the jaws held at 1 psig (what a
+trial expects); ``set`` vents its port again after ``--wait`` unless ``--keep`` is given
+(then the port keeps regulating, or holds with ``--hold``). After any fault every port is
+vented.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
-import signal
 import sys
-import threading
 from collections.abc import Awaitable, Callable, Coroutine
 from typing import Annotated, Any, TypeVar
 
@@ -24,17 +29,22 @@ T = TypeVar("T")
 gantry_app = typer.Typer(help="Marlin gantry bring-up: home, position, move, stop.")
 regulator_app = typer.Typer(help="Pressure regulator bring-up: read, set, vent, prepare-jaws.")
 
+SAFE_TIMEOUT_S = 3.0
+"""How long a command waits for the device to confirm it was left safe after a fault."""
+
 PortOption = Annotated[str, typer.Option("--port", help="Serial device or pyserial URL.")]
 BaudOption = Annotated[int, typer.Option("--baud", help="Baud rate.")]
 
 
 def register(app: typer.Typer) -> None:
+    from cli.virtual_rig import virtual_rig
+
     app.command("virtual-rig")(virtual_rig)
     app.add_typer(gantry_app, name="gantry")
     app.add_typer(regulator_app, name="regulator")
 
 
-def _emit(payload: dict[str, Any]) -> None:
+def emit(payload: dict[str, Any]) -> None:
     sys.stdout.write(json.dumps(payload) + "\n")
     sys.stdout.flush()
 
@@ -50,9 +60,13 @@ def _run(operation: Callable[[], Coroutine[Any, Any, dict[str, Any]]]) -> None:
         (errors.PreparationFailed, 7),
     ]
     try:
-        _emit(asyncio.run(operation()))
+        emit(asyncio.run(operation()))
     except errors.DeviceError as exc:
-        message = {"error": type(exc).__name__, "message": str(exc)}
+        message = {
+            "error": type(exc).__name__,
+            "message": str(exc),
+            "after": getattr(exc, "__notes__", []),
+        }
         sys.stderr.write(json.dumps(message) + "\n")
         code = next((c for kind, c in codes if isinstance(exc, kind)), 1)
         raise typer.Exit(code) from exc
@@ -74,12 +88,21 @@ def gantry(port: PortOption, baud: BaudOption = 115200) -> None:
 
 
 async def _with_gantry(action: Callable[[Any], Awaitable[T]]) -> T:
+    from devices.errors import DeviceError
     from devices.marlin.driver import MarlinGantry
 
     driver = MarlinGantry(_gantry_options["port"], baudrate=_gantry_options["baudrate"])
     try:
         await driver.connect()
         return await action(driver)
+    except DeviceError as exc:
+        if driver.connected:
+            try:
+                await asyncio.wait_for(driver.quick_stop(), timeout=SAFE_TIMEOUT_S)
+                exc.add_note("gantry quick-stopped (M410)")
+            except (DeviceError, TimeoutError) as stop_error:
+                exc.add_note(f"quick stop failed: {stop_error}")
+        raise
     finally:
         await driver.close()
 
@@ -157,12 +180,21 @@ def regulator(port: PortOption, baud: BaudOption = 115200) -> None:
 
 
 async def _with_regulator(action: Callable[[Any], Awaitable[T]]) -> T:
+    from devices.errors import DeviceError
     from devices.regulator.driver import PneumaticRegulator
 
     driver = PneumaticRegulator(_regulator_options["port"], baudrate=_regulator_options["baudrate"])
     try:
         await driver.connect()
         return await action(driver)
+    except DeviceError as exc:
+        if driver.connected:
+            try:
+                await asyncio.wait_for(driver.vent(), timeout=SAFE_TIMEOUT_S)
+                exc.add_note("every port vented")
+            except (DeviceError, TimeoutError) as vent_error:
+                exc.add_note(f"venting failed: {vent_error}")
+        raise
     finally:
         await driver.close()
 
@@ -206,8 +238,16 @@ def regulator_set(
     hold: Annotated[
         bool, typer.Option("--hold", help="Hold the valves once the set-point is reached.")
     ] = False,
+    wait: Annotated[
+        float, typer.Option("--wait", min=0.0, max=60.0, help="Seconds to regulate and read.")
+    ] = 1.0,
+    keep: Annotated[
+        bool,
+        typer.Option("--keep", help="Leave the port regulating (or holding, with --hold) on exit."),
+    ] = False,
 ) -> None:
-    """Regulate one port to PSI (within the driver's pressure limits)."""
+    """Regulate one port to PSI (within the driver's pressure limits) for --wait seconds,
+    print the last reading, then vent that port again unless --keep is given."""
     from devices.regulator.protocol import port_of
 
     try:
@@ -218,7 +258,15 @@ def regulator_set(
         ) from exc
 
     async def go(driver: Any) -> dict[str, Any]:
-        return _sent(await driver.set_pressure(port, psi, hold_at_setpoint=hold))
+        sent = _sent(await driver.set_pressure(port, psi, hold_at_setpoint=hold))
+        await asyncio.sleep(wait)
+        reading = _pressures(await driver.read())
+        if keep:
+            left = "holding" if hold else "regulating"
+        else:
+            await driver.vent([port])
+            left = "vented"
+        return {**sent, "reading": reading, "left": left}
 
     _run(lambda: _with_regulator(go))
 
@@ -243,85 +291,3 @@ def regulator_prepare_jaws(
         return {"held": _pressures(await driver.prepare_jaws(timeout_s=timeout))}
 
     _run(lambda: _with_regulator(go))
-
-
-# --- virtual rig -------------------------------------------------------------------------
-
-
-def virtual_rig(
-    world: Annotated[str, typer.Option(help="'empty' (no contact) or 'sim' (PyBullet task).")] = (
-        "empty"
-    ),
-    fault: Annotated[
-        list[str] | None,
-        typer.Option(help="Fault armed at start, e.g. gantry.drop_ok=2 (repeatable)."),
-    ] = None,
-    latency_ms: Annotated[float, typer.Option(help="Gantry command turnaround (ms).")] = 12.0,
-    seed: Annotated[int, typer.Option(help="Seed of the sensor noise and fault bytes.")] = 0,
-) -> None:
-    """Serve a virtual gantry and regulator on pseudo-terminals until interrupted.
-
-    Prints {"gantry": PATH, "regulator": PATH}. Faults can be armed at run time by writing
-    lines such as ``gantry.drop_ok=2``, ``gantry.board_reset``, ``regulator.leak=jaw2`` or
-    ``clear`` to stdin; each is acknowledged with a JSON line.
-    """
-    from devices.errors import ConfigurationError, DeviceError
-    from devices.frame import GantryFrame
-    from devices.marlin.virtual import VirtualMarlinSettings
-    from devices.regulator.virtual import VirtualRegulatorSettings
-    from devices.virtual_hardware import VirtualHardware
-    from devices.world import EmptyWorld, VirtualWorld
-
-    marlin = VirtualMarlinSettings(latency_s=latency_ms / 1000.0, seed=seed)
-    the_world: VirtualWorld
-    if world == "empty":
-        the_world = EmptyWorld()
-    elif world == "sim":
-        from sim.virtual_world import SimWorld
-
-        sim_world = SimWorld()
-        start = GantryFrame().to_mm(sim_world.task.start_position)
-        # The virtual board homes to the task's start so a homing rig begins each trial there.
-        marlin = VirtualMarlinSettings(
-            latency_s=latency_ms / 1000.0, seed=seed, start_mm=start, home_mm=start
-        )
-        the_world = sim_world
-    else:
-        raise typer.BadParameter(f"unknown world {world!r}: use 'empty' or 'sim'")
-    hardware = VirtualHardware(
-        the_world, gantry=marlin, regulator=VirtualRegulatorSettings(seed=seed)
-    )
-    try:
-        for spec in fault or []:
-            hardware.inject(spec)
-    except ConfigurationError as exc:
-        raise typer.BadParameter(str(exc)) from exc
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    hardware.start()
-    _emit(hardware.ports.as_dict())
-    threading.Thread(target=_serve_fault_lines, args=(hardware,), daemon=True).start()
-    try:
-        while not stop.wait(0.2) and hardware.running:
-            pass
-    finally:
-        try:
-            hardware.stop()
-        except DeviceError as exc:
-            sys.stderr.write(json.dumps({"error": "VirtualHardware", "message": str(exc)}) + "\n")
-            raise typer.Exit(1) from exc
-
-
-def _serve_fault_lines(hardware: Any) -> None:
-    from devices.errors import ConfigurationError
-
-    for line in sys.stdin:
-        spec = line.strip()
-        if not spec:
-            continue
-        try:
-            hardware.inject(spec)
-            _emit({"fault": spec, "armed": True})
-        except ConfigurationError as exc:
-            _emit({"fault": spec, "armed": False, "message": str(exc)})

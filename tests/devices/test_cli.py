@@ -6,10 +6,16 @@ import json
 import signal
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from devices.marlin.virtual import VirtualMarlinSettings
+from devices.regulator.protocol import Action, Port
+from devices.virtual_hardware import VirtualHardware
 
 GRASPER = str(Path(sys.executable).parent / "grasper")
 
@@ -86,8 +92,10 @@ def test_regulator_read_set_prepare_vent(virtual_rig: VirtualRigProcess) -> None
         "jaw2",
         "jaw3",
     }
-    sent = json.loads(grasper("regulator", "--port", port, "set", "muscle", "6").stdout)
+    out = grasper("regulator", "--port", port, "set", "muscle", "6", "--wait", "0.3")
+    sent = json.loads(out.stdout)
     assert sent["frame"] == b">!".hex() + "7677" + "80" + b"!<".hex()
+    assert sent["reading"]["muscle"] > 1.0 and sent["left"] == "vented"
     held = json.loads(grasper("regulator", "--port", port, "prepare-jaws").stdout)["held"]
     assert all(abs(held[j] - 12 * 21 / 255) <= 0.05 for j in ("jaw1", "jaw2", "jaw3"))
     vent = json.loads(grasper("regulator", "--port", port, "vent").stdout)
@@ -101,7 +109,45 @@ def test_regulator_errors_are_clear(virtual_rig: VirtualRigProcess) -> None:
     assert virtual_rig.arm("regulator.stuck_valve=jaw3")["armed"] is True
     stuck = grasper("regulator", "--port", port, "prepare-jaws", "--timeout", "0.5")
     assert stuck.returncode == 7
-    assert "JAW3 off" in json.loads(stuck.stderr)["message"]
+    error = json.loads(stuck.stderr)
+    assert "JAW3 off" in error["message"] and error["after"] == ["every port vented"]
     virtual_rig.arm("clear")
     missing = grasper("regulator", "--port", "/dev/pts/does-not-exist", "read")
     assert missing.returncode == 4 and "cannot open the regulator port" in missing.stderr
+
+
+def test_regulator_set_leaves_the_port_as_told() -> None:
+    with VirtualHardware() as hw:
+        port = hw.ports.regulator
+        kept = grasper("regulator", "--port", port, "set", "jaw1", "2", "--wait", "0", "--keep")
+        assert json.loads(kept.stdout)["left"] == "regulating", kept.stderr
+        assert hw.regulator.action(Port.JAW1) == Action.INFLATE_AND_MODULATE
+        held = grasper("regulator", "--port", port, "set", "jaw2", "2", "--hold", "--keep")
+        assert json.loads(held.stdout)["left"] == "holding"
+        vented = grasper("regulator", "--port", port, "set", "jaw1", "1", "--wait", "0.1")
+        assert json.loads(vented.stdout)["left"] == "vented"
+        assert hw.regulator.action(Port.JAW1) == Action.OPEN
+
+
+@pytest.mark.slow
+def test_gantry_home_against_a_board_silent_during_g28_exits_in_bounded_time() -> None:
+    """The board stops answering once G28 has begun (a 100 mm Z homing, 25 s at 4 mm/s):
+    with Marlin's default deadlines the command exits after its missing keep-alives (5 s)
+    and two retransmissions (3 s each), not after minutes."""
+    far = VirtualMarlinSettings(start_mm=(0.0, 0.0, 100.0), latency_s=0.003)
+    with VirtualHardware(gantry=far) as hw:
+
+        def silence_once_homing() -> None:
+            while not any(c.command == "G28" for c in hw.gantry.executed):
+                time.sleep(0.01)
+            hw.inject("gantry.silent")
+
+        threading.Thread(target=silence_once_homing, daemon=True).start()
+        t0 = time.monotonic()
+        out = grasper("gantry", "--port", hw.ports.gantry, "home")
+        elapsed = time.monotonic() - t0
+    assert out.returncode == 5, out.stderr
+    error = json.loads(out.stderr)
+    assert error["error"] == "DeviceTimeout" and "did not answer 'G28'" in error["message"]
+    assert error["after"] == ["gantry quick-stopped (M410)"]
+    assert elapsed < 15.0
