@@ -1,0 +1,123 @@
+"""``--rig hardware`` on the ports of ``grasper virtual-rig`` (a separate process, as real
+boards are), under faults: every trial's clock starts at its own start, an e-stop answers
+at once while the gantry is hung, and SIGINT ends the server with a hung gantry."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from harness.server_process import ServerProcess, wait_status
+
+pytestmark = pytest.mark.slow
+
+
+class Firmwares:
+    def __init__(self) -> None:
+        self.process = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "from cli.main import app; app()",
+                "virtual-rig",
+                "--world",
+                "sim",
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert self.process.stdout is not None
+        self.ports: dict[str, str] = json.loads(self.process.stdout.readline())
+
+    def arm(self, spec: str) -> None:
+        assert self.process.stdin is not None and self.process.stdout is not None
+        self.process.stdin.write(spec + "\n")
+        self.process.stdin.flush()
+        assert json.loads(self.process.stdout.readline())["armed"] is True
+
+
+@pytest.fixture
+def firmwares() -> Iterator[Firmwares]:
+    fw = Firmwares()
+    yield fw
+    fw.process.terminate()
+    fw.process.wait(10)
+
+
+def first_steps(c: httpx.Client, trial_id: int, count: int, timeout: float = 60) -> list[Any]:
+    deadline = time.monotonic() + timeout
+    while True:
+        steps = c.get(f"/trials/{trial_id}/steps", params={"limit": count}).json()["steps"]
+        if len(steps) >= count:
+            return list(steps)
+        assert time.monotonic() < deadline, f"trial {trial_id} logged {len(steps)} steps"
+        time.sleep(0.1)
+
+
+def hardware_server(tmp_path: Path, ports: dict[str, str]) -> ServerProcess:
+    return ServerProcess(
+        tmp_path / "log.sqlite",
+        "--rig",
+        "hardware",
+        "--gantry",
+        ports["gantry"],
+        "--regulator",
+        ports["regulator"],
+    ).start()
+
+
+def test_trial_clock_and_estop_with_a_hung_gantry(tmp_path: Path, firmwares: Firmwares) -> None:
+    server = hardware_server(tmp_path, firmwares.ports)
+    try:
+        with server.client() as c:
+            time.sleep(4.0)  # the rig connected and homed at start-up, long before the trial
+            body = {"rig": "hardware", "options": {"max_duration_s": 3}}
+            first = c.post("/trials", json=body).json()
+            ended = wait_status(c, first["id"], {"succeeded", "failed", "aborted"}, timeout=30)
+            steps = first_steps(c, first["id"], 20)
+            assert steps[0]["t"] < 0.5  # the trial's own clock, not the connection's
+            assert ended["status"] == "failed" and "timeout in phase" in ended["reason"]
+            assert ended["summary"]["steps"] >= 20  # it ran its 3 s
+
+            second = c.post("/trials", json={"rig": "hardware"}).json()
+            first_steps(c, second["id"], 5)  # re-homed (the first trial ended unclean), running
+            firmwares.arm("gantry.silent")
+            time.sleep(0.3)  # the step in flight now waits on a gantry that never answers
+            t0 = time.monotonic()
+            stop = c.post("/rig/estop", params={"rig": "hardware"})
+            estop_s = time.monotonic() - t0
+            assert stop.status_code == 200 and stop.json()["aborted_trial_ids"] == [second["id"]]
+            assert estop_s < 3.0, f"e-stop answered after {estop_s:.1f} s"
+            aborted = wait_status(c, second["id"], {"aborted"}, timeout=10)
+            assert "the gantry on" in aborted["reason"], aborted["reason"]
+            rig = {r["kind"]: r for r in c.get("/rig").json()["rigs"]}["hardware"]
+            assert not rig["connected"]
+    finally:
+        server.stop()
+
+
+def test_sigint_ends_the_server_while_the_gantry_hangs_a_trial(
+    tmp_path: Path, firmwares: Firmwares
+) -> None:
+    server = hardware_server(tmp_path, firmwares.ports)
+    try:
+        with server.client() as c:
+            trial = c.post("/trials", json={"rig": "hardware"}).json()
+            first_steps(c, trial["id"], 5)
+            firmwares.arm("gantry.silent")
+            time.sleep(0.3)
+        t0 = time.monotonic()
+        server.stop()
+        assert server.proc is not None and server.proc.returncode is not None
+        assert time.monotonic() - t0 < 10.0, "SIGINT with a hung gantry took too long"
+    finally:
+        server.stop()
