@@ -4,6 +4,7 @@ Everything a driver, a virtual firmware or a rig raises derives from ``DeviceErr
 
     DeviceError
     ├── NotConnected          operation on a closed or never-opened device
+    │   └── StopLatched       a command refused because the device was stopped (reconnect)
     ├── DeviceTimeout         no answer within the command's deadline
     ├── ProtocolError         bytes that do not parse, resend storms, unexpected replies
     │   └── BoardReset        the board printed ``start`` mid-session (it rebooted)
@@ -25,6 +26,11 @@ class DeviceError(Exception):
 
 class NotConnected(DeviceError):
     """The device is not connected (never opened, closed, or unplugged)."""
+
+
+class StopLatched(NotConnected):
+    """A command that moves or adds air was refused: the device was stopped (e-stop) and
+    accepts only queries, vents and holds until it is connected again. Not a fault."""
 
 
 class DeviceTimeout(DeviceError):

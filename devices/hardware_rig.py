@@ -14,7 +14,8 @@ muscle's pressure to its radial contraction through the calibration's inverse.
 ``DeviceTimeout`` naming the device that did not answer. Every reading passes the
 pneumatic watchdogs (over-pressure, leak, stuck valve: ``devices.regulator.watchdogs``).
 
-On any failure the rig makes itself safe (gantry quick-stopped, muscle and any faulty
+On any failure (a refusal because the rig was stopped, ``StopLatched``, is none) the
+rig makes itself safe (gantry quick-stopped, muscle and any faulty
 port vented, jaws held) and re-raises the typed error. ``stop`` latches both drivers
 first, so that from then until ``connect`` nothing that moves or adds air is sent, and
 runs once per connection: later calls return at once (or re-raise the first fault if the
@@ -40,6 +41,7 @@ from devices.errors import (
     NotConnected,
     PneumaticFault,
     SafetyLimitExceeded,
+    StopLatched,
 )
 from devices.frame import GantryFrame
 from devices.marlin.driver import MarlinGantry
@@ -215,6 +217,8 @@ class HardwareRig:
 
     async def _send(self, command: Command) -> Command:
         self._check_usable()
+        if self._stop is not None:
+            raise StopLatched("the rig was stopped; nothing was sent; reconnect to move again")
         values = (*command.position, command.radial_contraction_mm)
         if not all(math.isfinite(v) for v in values):
             raise SafetyLimitExceeded(f"command {command} is not finite; nothing was sent")
@@ -301,7 +305,7 @@ class HardwareRig:
         try:
             return await operation()
         except DeviceError as exc:
-            if self.failure is None:
+            if self.failure is None and not isinstance(exc, StopLatched):
                 self.failure = exc
                 if isinstance(exc, PneumaticFault):
                     self._vent = (Port.MUSCLE, *(Port(p) for p in exc.ports))

@@ -38,6 +38,7 @@ from devices.errors import (
     NotConnected,
     ProtocolError,
     SafetyLimitExceeded,
+    StopLatched,
 )
 from devices.marlin.host import MarlinHost, Outcome, Reply
 from devices.marlin.lines import LineDecoder, parse_capabilities, parse_position
@@ -263,7 +264,7 @@ class MarlinGantry:
     def _check_latch(self, command: str) -> None:
         word = command.split()[0]
         if self._latched is not None and word not in LATCHED_ALLOWED:
-            raise NotConnected(
+            raise StopLatched(
                 f"the gantry on {self.port} is stopped ({self._latched}); {word} was not sent;"
                 " reconnect to move again"
             )
@@ -344,7 +345,7 @@ class MarlinGantry:
             if self._latched is not None and command.split()[0] in MOTION:
                 # Planned after the stop reached the board: stop it again, now it is queued.
                 self._stop_again()
-                raise NotConnected(
+                raise StopLatched(
                     f"the gantry on {self.port} was stopped ({self._latched}) while"
                     f" {command!r} was in flight; it was stopped again"
                 )
@@ -377,7 +378,7 @@ class MarlinGantry:
             # Never (re)transmit a command that moves after the stop latched.
             self._host.abandon()
             self._fail_waiter(
-                NotConnected(f"the gantry on {self.port} is stopped; a retransmission was dropped")
+                StopLatched(f"the gantry on {self.port} is stopped; a retransmission was dropped")
             )
             return
         for data in outcome.write:

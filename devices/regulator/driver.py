@@ -34,6 +34,7 @@ from devices.errors import (
     PneumaticFault,
     PreparationFailed,
     SafetyLimitExceeded,
+    StopLatched,
 )
 from devices.regulator.protocol import (
     JAWS,
@@ -201,7 +202,7 @@ class PneumaticRegulator:
             if action not in SAFE_ACTIONS
         ]
         if self._latched is not None and unsafe:
-            raise NotConnected(
+            raise StopLatched(
                 f"the regulator on {self.port} is stopped ({self._latched});"
                 f" {', '.join(unsafe)} was not sent; reconnect to pressurise again"
             )

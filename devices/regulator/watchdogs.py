@@ -28,8 +28,9 @@ from devices.regulator.protocol import JAWS, Port
 class WatchdogSettings:
     muscle_max_reading_psig: float = 12.5
     """The muscle's set-point limit (12 psig) plus room for sensor noise."""
-    jaw_max_reading_psig: float = 5.0
-    """A held jaw (1 psig) squeezed with about 19 N through the 5 N/psig proxy."""
+    jaw_max_reading_psig: float = 10.0
+    """A held jaw (1 psig) squeezed with about 44 N through the 5 N/psig proxy (the cube's
+    grasp reaches about 5.7 psig, 22 N)."""
     over_pressure_s: float = 0.3
     leak_tolerance_psig: float = 0.3
     stuck_valve_s: float = 2.0
