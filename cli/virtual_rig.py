@@ -22,6 +22,9 @@ def virtual_rig(
         typer.Option(help="Fault armed at start, e.g. gantry.drop_ok=2 (repeatable)."),
     ] = None,
     latency_ms: Annotated[float, typer.Option(help="Gantry command turnaround (ms).")] = 12.0,
+    dialect: Annotated[
+        str, typer.Option(help="Reply dialect: marlin2, ok_position, terse or rs.")
+    ] = "marlin2",
     seed: Annotated[int, typer.Option(help="Seed of the sensor noise and fault bytes.")] = 0,
 ) -> None:
     """Serve a virtual gantry and regulator on pseudo-terminals until interrupted.
@@ -33,11 +36,15 @@ def virtual_rig(
     from devices.errors import ConfigurationError, DeviceError
     from devices.frame import GantryFrame
     from devices.marlin.virtual import VirtualMarlinSettings
+    from devices.marlin.virtual_settings import DIALECTS
     from devices.regulator.virtual import VirtualRegulatorSettings
     from devices.virtual_hardware import VirtualHardware
     from devices.world import EmptyWorld, VirtualWorld
 
-    marlin = VirtualMarlinSettings(latency_s=latency_ms / 1000.0, seed=seed)
+    if dialect not in DIALECTS:
+        raise typer.BadParameter(f"unknown dialect {dialect!r}: use {', '.join(sorted(DIALECTS))}")
+    words = DIALECTS[dialect]
+    marlin = VirtualMarlinSettings(latency_s=latency_ms / 1000.0, seed=seed, dialect=words)
     the_world: VirtualWorld
     if world == "empty":
         the_world = EmptyWorld()
@@ -48,7 +55,7 @@ def virtual_rig(
         start = GantryFrame().to_mm(sim_world.task.start_position)
         # The virtual board homes to the task's start so a homing rig begins each trial there.
         marlin = VirtualMarlinSettings(
-            latency_s=latency_ms / 1000.0, seed=seed, start_mm=start, home_mm=start
+            latency_s=latency_ms / 1000.0, seed=seed, start_mm=start, home_mm=start, dialect=words
         )
         the_world = sim_world
     else:

@@ -3,8 +3,10 @@
 One command is in flight at a time. Each is framed with a line number and checksum and
 kept in a resend buffer. The rules (SPEC section 5, and how Marlin actually behaves):
 
-* ``ok`` completes the command on the wire. ADVANCED_OK's ``N`` field lets a stale ``ok``
-  (one that acknowledges an earlier line) be recognised and ignored.
+* ``ok`` completes the command on the wire; any text after it (temperatures, or M114's
+  position in firmwares that put it there) ends the reply's lines. ADVANCED_OK's ``N``
+  field lets a stale ``ok`` (one that acknowledges an earlier line) be recognised and
+  ignored.
 * ``Resend: n`` (or ``rs N<n>``) is always followed by an ``ok`` that belongs to the
   error, not to a command; the host acts on that ``ok``: it retransmits line ``n``, or, when
   ``n`` is the line after the one in flight, concludes the firmware already executed it
@@ -343,10 +345,11 @@ class MarlinHost:
     def _complete(self, current: _InFlight, ok: Ok) -> Outcome:
         self._current = None
         self._stray_oks += current.stray_after
+        lines = (*current.lines, ok.text) if ok.text else tuple(current.lines)
         reply = Reply(
             current.command,
             current.line_number,
-            tuple(current.lines),
+            lines,
             ok,
             current.retransmissions,
             tuple(current.errors),

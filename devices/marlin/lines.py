@@ -8,7 +8,7 @@ the XOR of every byte before ``*`` (SPEC section 5).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 Vec3 = tuple[float, float, float]
 
@@ -82,11 +82,13 @@ def clean_line(text: str) -> str:
 
 @dataclass(frozen=True, slots=True)
 class Ok:
-    """``ok``, optionally with ADVANCED_OK fields ``N<line> P<planner free> B<buffer free>``."""
+    """``ok``, optionally with ADVANCED_OK fields ``N<line> P<planner free> B<buffer free>``
+    and any other text after it (temperatures, or M114's position in some firmwares)."""
 
     line_number: int | None = None
     planner_free: int | None = None
     buffer_free: int | None = None
+    text: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -152,12 +154,14 @@ _ERROR_TEXT = re.compile(r"^Error:[\w .,:;()!'\"+*/=<>#-]*$")
 def classify(line: str) -> MarlinEvent:
     if line == "ok" or line.startswith("ok "):
         fields = {k: int(v) for k, v in _OK_FIELD.findall(line[2:])}
-        return Ok(fields.get("N"), fields.get("P"), fields.get("B"))
+        return Ok(fields.get("N"), fields.get("P"), fields.get("B"), line[2:].strip())
     match = _RESEND.match(line)
     if match:
         return ResendRequest(int(match.group(1)))
     if line == "start":
         return BoardStarted()
+    if line == "wait":
+        return Chatter(line)  # some firmwares print it while idle
     lowered = line.lower()
     if "busy:" in lowered and (lowered.startswith("echo:busy") or lowered.startswith("busy")):
         return Busy(line.split("busy:", 1)[1].strip())
@@ -187,11 +191,13 @@ def parse_position(lines: tuple[str, ...] | list[str]) -> Vec3 | None:
     return None
 
 
-def format_position(target: Vec3, counts: tuple[int, int, int]) -> str:
-    """M114's reply line exactly as SPEC section 5 shows it."""
+def format_position(
+    target: Vec3, counts: tuple[int, int, int], count_form: str = "Count X: {x} Y:{y} Z:{z}"
+) -> str:
+    """M114's reply line: the commanded target, then the stepper counts in ``count_form``."""
     x, y, z = target
     cx, cy, cz = counts
-    return f"X:{x:.2f} Y:{y:.2f} Z:{z:.2f} E:0.00 Count X: {cx} Y:{cy} Z:{cz}"
+    return f"X:{x:.2f} Y:{y:.2f} Z:{z:.2f} E:0.00 " + count_form.format(x=cx, y=cy, z=cz)
 
 
 def parse_capabilities(lines: tuple[str, ...] | list[str]) -> tuple[str, dict[str, bool]]:

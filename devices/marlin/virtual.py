@@ -8,7 +8,9 @@ prints ``start`` and a banner; numbered lines with checksums are checked on rece
 and the stepper counts; the emergency parser acts on ``M112``/``M410`` on receipt and the
 queued copy answers a no-op ``ok``; ``M112`` halts the board until the next reset.
 
-Simplification: a reset keeps the carriage position (a real board would believe it is at
+It speaks one of the ``DIALECTS`` of ``virtual_settings`` (where M114's position goes,
+the Count form, the resend request's form, text after ``ok``, idle ``wait`` lines, line
+endings). Simplification: a reset keeps the carriage position (a real board would believe it is at
 0, 0, 0 until homed); the board is marked un-homed either way.
 
 Faults (``faults.inject(name, value)``): ``drop_ok`` (count: the next oks are not sent),
@@ -86,6 +88,9 @@ class VirtualMarlin:
         self._next_report = 0.0
         self._now = 0.0
         self._pending_rx = b""
+        self._ok_text = ""
+        """What the next ``ok`` carries after it (the dialect's M114 position on the ok)."""
+        self._next_wait = 0.0
         self._outbox = bytearray()
         """Output held back by the ``drip`` fault, sent a byte at a time."""
         self._next_drip = 0.0
@@ -192,7 +197,8 @@ class VirtualMarlin:
     def _line_error(self, message: str, raw: str) -> None:
         self.rejected.append(raw)
         self._rx.clear()
-        self._emit([f"Error:{message}, Last Line: {self._last_n}", f"Resend: {self._last_n + 1}"])
+        resend = self.settings.dialect.resend_form.format(n=self._last_n + 1)
+        self._emit([f"Error:{message}, Last Line: {self._last_n}", resend])
         self._ok()
 
     def _emergency(self, word: str, now: float) -> None:
@@ -248,7 +254,13 @@ class VirtualMarlin:
             if not self._planner.empty(now):
                 return False
         elif word == "M114":
-            run.lines.append(format_position(self._target, self._counts(now)))
+            position = format_position(
+                self._target, self._counts(now), self.settings.dialect.count_form
+            )
+            if self.settings.dialect.position_on_ok:
+                self._ok_text = " " + position
+            else:
+                run.lines.append(position)
         elif word == "M115":
             run.lines.extend(capability_lines(self.settings))
         elif word == "M105":
@@ -306,18 +318,20 @@ class VirtualMarlin:
     # --- output -------------------------------------------------------------------------
 
     def _ok(self) -> None:
+        text, self._ok_text = self._ok_text or self.settings.dialect.ok_suffix, ""
         if self.faults.take("drop_ok"):
             return
         if self.settings.advanced_ok:
             free = self._planner.free_blocks(self._now)
-            self._emit([f"ok N{self._last_n} P{free} B{3 - min(len(self._queue), 3)}"])
+            self._emit([f"ok N{self._last_n} P{free} B{3 - min(len(self._queue), 3)}{text}"])
         else:
-            self._emit(["ok"])
+            self._emit([f"ok{text}"])
 
     def _emit(self, lines: list[str]) -> None:
         if not lines:
             return
-        data = "".join(f"{line}\n" for line in lines).encode("ascii")
+        newline = self.settings.dialect.newline
+        data = "".join(f"{line}{newline}" for line in lines).encode("ascii")
         if self.faults.take("garbage"):
             noise = bytes(self._rng.randrange(0x80, 0x100) for _ in range(self._rng.randint(3, 24)))
             cut = self._rng.randrange(len(data))
@@ -343,6 +357,10 @@ class VirtualMarlin:
         self._next_drip = now + float(interval) / 1000.0  # type: ignore[arg-type]
 
     def _chatter(self, now: float) -> None:
+        wait_s = self.settings.dialect.idle_wait_s
+        if wait_s > 0 and self._running is None and not self._queue and now >= self._next_wait:
+            self._next_wait = now + wait_s
+            self._emit(["wait"])
         period = self.settings.temperature_report_s
         if period <= 0 or now < self._next_report:
             return

@@ -6,9 +6,33 @@ round trip take about 25 ms, as on the authors' rig.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Dialect:
+    """How a Marlin-compatible firmware words its replies (Marlin 1.x/2.x, emulators)."""
+
+    position_on_ok: bool = False
+    """M114's position on the ``ok`` line itself (``ok X:0.00 ... Count: A:0 B:0 C:0``)."""
+    count_form: str = "Count X: {x} Y:{y} Z:{z}"
+    resend_form: str = "Resend: {n}"
+    ok_suffix: str = ""
+    """Anything after ``ok`` (e.g. `` T:25.00 /0.00``, temperatures on every ok)."""
+    idle_wait_s: float = 0.0
+    """``wait`` lines every so often while idle (0: never)."""
+    newline: str = "\n"
+
+
+DIALECTS = {
+    "marlin2": Dialect(),
+    "ok_position": Dialect(position_on_ok=True, count_form="Count: A:{x} B:{y} C:{z}"),
+    "terse": Dialect(resend_form="Resend:{n}", ok_suffix=" T:25.00 /0.00", newline="\r\n"),
+    "rs": Dialect(resend_form="rs N{n}", count_form="Count X:{x} Y:{y} Z:{z}", idle_wait_s=0.3),
+}
+"""The dialects the virtual Marlin can speak (``VirtualMarlinSettings(dialect=...)``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +57,7 @@ class VirtualMarlinSettings:
     steps_per_mm: Vec3 = (80.0, 80.0, 800.0)
     planner_blocks: int = 16
     seed: int = 0
+    dialect: Dialect = field(default_factory=Dialect)
 
 
 def banner_lines(s: VirtualMarlinSettings) -> list[str]:

@@ -1,0 +1,61 @@
+"""Marlin-compatible dialects on a pty: where M114's position goes, Count forms, resend
+request forms, text after ``ok``, idle ``wait`` lines, CRLF endings, each under faults,
+with the firmware's log checked for nothing lost or executed twice."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from devices.marlin.driver import MarlinGantry
+from devices.marlin.host import MarlinHost
+from devices.marlin.lines import Chatter, Ok, classify, parse_position
+from devices.marlin.virtual_settings import DIALECTS
+from devices.virtual_hardware import VirtualHardware
+from tests.devices.conftest import FAST_MARLIN, FAST_TIMEOUTS, executed
+
+
+@pytest.mark.parametrize("name", sorted(DIALECTS))
+async def test_each_dialect_moves_exactly_once_under_faults(name: str) -> None:
+    board = replace(FAST_MARLIN, dialect=DIALECTS[name], advanced_ok=name == "terse")
+    with VirtualHardware(gantry=board) as hw:
+        driver = MarlinGantry(hw.ports.gantry, timeouts=FAST_TIMEOUTS)
+        await driver.connect()
+        assert driver.capabilities.emergency_parser
+        await driver.home()
+        hw.inject("gantry.drop_ok=1")
+        hw.inject("gantry.resend=2")
+        for x in (10.0, 20.0, 30.0):
+            await driver.move(x, 5.0, 0.5)
+        assert await driver.settled_position() == (30.0, 5.0, 0.5)
+        moves = [c.split(" F")[0] for c in executed(hw, "G1")]
+        assert moves == [f"G1 X{x:.3f} Y5.000 Z0.500" for x in (10.0, 20.0, 30.0)]
+        assert hw.gantry.faults.fired == {"drop_ok": 1, "resend": 2}
+        await driver.close()
+
+
+def test_position_on_the_ok_line_completes_m114() -> None:
+    host = MarlinHost()
+    host.start("M114", now=0.0, timeout_s=1.0)
+    reply = host.feed("ok X:1.50 Y:2.00 Z:3.25 E:0.00 Count: A:120 B:160 C:2600", 0.1).reply
+    assert reply is not None and parse_position(reply.lines) == (1.5, 2.0, 3.25)
+
+
+@pytest.mark.parametrize(
+    ("line", "position"),
+    [
+        ("X:1.00 Y:2.00 Z:3.00 E:0.00 Count X: 80 Y:160 Z:2400", (1.0, 2.0, 3.0)),
+        ("X:1.00 Y:2.00 Z:3.00 E:0.00 Count X:80 Y:160 Z:2400", (1.0, 2.0, 3.0)),
+        ("X:1.00 Y:2.00 Z:3.00 E:0.00 Count: A:80 B:160 C:2400", (1.0, 2.0, 3.0)),
+        ("X: 1.00 Y: 2.00 Z: 3.00 E: 0.00 Count X: 1 Y: 2 Z: 3", (1.0, 2.0, 3.0)),
+    ],
+)
+def test_count_forms_all_parse(line: str, position: tuple[float, float, float]) -> None:
+    assert parse_position([line]) == position
+
+
+def test_ok_with_text_and_wait_lines_classify() -> None:
+    assert classify("ok T:25.00 /0.00 B:24.90 /0.00") == Ok()
+    assert classify("ok T:25.00 /0.00").text == "T:25.00 /0.00"  # type: ignore[union-attr]
+    assert classify("wait") == Chatter("wait")
