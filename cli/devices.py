@@ -72,6 +72,19 @@ def _run(operation: Callable[[], Coroutine[Any, Any, dict[str, Any]]]) -> None:
         raise typer.Exit(code) from exc
 
 
+async def _leave_safe(
+    failure: Exception, make_safe: Callable[[], Awaitable[object]], done: str
+) -> None:
+    """After a fault: make the device safe (bounded) and note on the error what was done."""
+    from devices.errors import DeviceError
+
+    try:
+        await asyncio.wait_for(make_safe(), timeout=SAFE_TIMEOUT_S)
+        failure.add_note(done)
+    except (DeviceError, TimeoutError) as exc:
+        failure.add_note(f"not done ({done}): {exc}")
+
+
 def _xyz(position: tuple[float, float, float]) -> dict[str, float]:
     return {"x": position[0], "y": position[1], "z": position[2]}
 
@@ -97,11 +110,7 @@ async def _with_gantry(action: Callable[[Any], Awaitable[T]]) -> T:
         return await action(driver)
     except DeviceError as exc:
         if driver.connected:
-            try:
-                await asyncio.wait_for(driver.quick_stop(), timeout=SAFE_TIMEOUT_S)
-                exc.add_note("gantry quick-stopped (M410)")
-            except (DeviceError, TimeoutError) as stop_error:
-                exc.add_note(f"quick stop failed: {stop_error}")
+            await _leave_safe(exc, driver.quick_stop, "gantry quick-stopped (M410)")
         raise
     finally:
         await driver.close()
@@ -189,11 +198,7 @@ async def _with_regulator(action: Callable[[Any], Awaitable[T]]) -> T:
         return await action(driver)
     except DeviceError as exc:
         if driver.connected:
-            try:
-                await asyncio.wait_for(driver.vent(), timeout=SAFE_TIMEOUT_S)
-                exc.add_note("every port vented")
-            except (DeviceError, TimeoutError) as vent_error:
-                exc.add_note(f"venting failed: {vent_error}")
+            await _leave_safe(exc, driver.vent, "every port vented")
         raise
     finally:
         await driver.close()

@@ -253,18 +253,16 @@ class MarlinHost:
             return self._complete(current, Ok())
         what = f"{current.command!r} (line {current.line_number})"
         if now >= current.give_up_at:
-            self._current = None
-            return Outcome(
-                error=DeviceTimeout(
+            return self._fail(
+                DeviceTimeout(
                     f"{self.name} gave no 'ok' for {what} within {current.timeout_s:.1f} s and"
                     f" {self.busy_cap_s:.1f} s of keep-alives after it; gave up"
                 )
             )
         current.timeouts += 1
         if current.timeouts > self.max_timeouts:
-            self._current = None
-            return Outcome(
-                error=DeviceTimeout(
+            return self._fail(
+                DeviceTimeout(
                     f"{self.name} did not answer {what}: silent for"
                     f" {now - current.last_heard:.1f} s after {self.max_timeouts}"
                     " retransmissions"
@@ -281,14 +279,12 @@ class MarlinHost:
     def _on_resend(self, current: _InFlight, requested: int) -> Outcome:
         self.stats["resend_requests"] += 1
         if requested not in self._buffer and requested != current.line_number + 1:
-            self._current = None
-            return Outcome(
-                error=ProtocolError(f"the firmware asked for line {requested}, not in the buffer")
+            return self._fail(
+                ProtocolError(f"the firmware asked for line {requested}, not in the buffer")
             )
         if requested > current.wire + 1:
-            self._current = None
-            return Outcome(
-                error=ProtocolError(
+            return self._fail(
+                ProtocolError(
                     f"the firmware asked for line {requested} ahead of line {current.wire}"
                 )
             )
@@ -329,9 +325,8 @@ class MarlinHost:
             current.retransmissions += 1
             self.stats["retransmissions"] += 1
             if current.consecutive > self.max_resends:
-                self._current = None
-                return Outcome(
-                    error=ProtocolError(
+                return self._fail(
+                    ProtocolError(
                         f"gave up on {current.command!r} (line {current.line_number}) after"
                         f" {self.max_resends} consecutive retransmissions"
                     )
@@ -341,6 +336,11 @@ class MarlinHost:
         current.give_up_at = max(current.give_up_at, current.deadline + self.busy_cap_s)
         current.last_heard = now
         return Outcome(write=[self._buffer[number]])
+
+    def _fail(self, error: DeviceError) -> Outcome:
+        """The command in flight fails: drop it and report ``error``."""
+        self._current = None
+        return Outcome(error=error)
 
     def _complete(self, current: _InFlight, ok: Ok) -> Outcome:
         self._current = None
