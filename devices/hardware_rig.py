@@ -144,6 +144,9 @@ class HardwareRig:
                 "gantry_port": self.gantry.port,
                 "regulator_port": self.regulator.port,
                 "firmware": self.gantry.capabilities.firmware,
+                "capabilities": " ".join(
+                    sorted(k for k, on in self.gantry.capabilities.flags.items() if on)
+                ),
                 "muscle_calibration": s.calibration.profile_id,
             },
         )

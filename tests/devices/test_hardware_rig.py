@@ -52,6 +52,7 @@ async def test_connect_homes_prepares_and_describes(
 ) -> None:
     assert isinstance(rig, Rig)
     assert rig.connected and rig.description.kind == "virtual" and rig.description.realtime
+    assert "EMERGENCY_PARSER" in rig.description.details["capabilities"].split()
     assert "G28" in executed(hardware)
     obs = await rig.read()
     assert obs.grasper == pytest.approx((-0.255, -0.255, -0.51))  # Marlin (0, 0, 0) mm
