@@ -25,7 +25,10 @@ def _print_summary(summary: dict[str, Any]) -> None:
     outcome = "SUCCESS" if summary["success"] else f"FAILED: {summary['reason']}"
     typer.echo(f"{outcome}  sim {summary['sim_time_s']:.1f} s, wall {summary['wall_time_s']:.2f} s")
     for p in summary["phases"]:
-        typer.echo(f"  {p['phase']:>4}  {p['name']:<16} {p['start_s']:7.1f} -> {p['end_s']:7.1f} s")
+        typer.echo(
+            f"  {p['phase']} {p['roman']:>4}  {p['name']:<16}"
+            f" {p['start_s']:7.1f} -> {p['end_s']:7.1f} s"
+        )
     final = summary["final_object_position"]
     if final is not None:
         typer.echo(f"  object at ({final[0]:.4f}, {final[1]:.4f}, {final[2]:.4f}) m")
@@ -60,10 +63,22 @@ def sim(
     ] = None,
     friction: Annotated[float | None, typer.Option("--friction", help="0..2")] = None,
     object_pos: Annotated[
-        Triple | None, typer.Option("--object-pos", help="object centre X Y Z, metres")
+        Triple | None,
+        typer.Option("--object-pos", help="object centre X Y Z, metres", show_default="0 0 -0.315"),
     ] = None,
     target_pos: Annotated[
-        Triple | None, typer.Option("--target-pos", help="target centre X Y Z, metres")
+        Triple | None,
+        typer.Option(
+            "--target-pos", help="target centre X Y Z, metres", show_default="0.15 0.15 -0.335"
+        ),
+    ] = None,
+    start_pos: Annotated[
+        Triple | None,
+        typer.Option(
+            "--start-pos",
+            help="grasper start X Y Z, metres",
+            show_default="3 cm above the object, 10 cm beside it in x and y",
+        ),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="placement jitter and sensor noise")] = 0,
     no_pneumatics: Annotated[
@@ -99,6 +114,7 @@ def sim(
             friction=friction,
             object_position=object_pos or PAPER_OBJECT_POSITION,
             target_position=target_pos or PAPER_TARGET_POSITION,
+            start_position=start_pos,
             seed=seed,
             pneumatics=not no_pneumatics,
         )
@@ -120,9 +136,9 @@ def sim(
 
         write_csv(result.steps, log)
     if plot is not None:
-        from sim.plot import plot_episode
+        from sim.plot import figure_title, plot_episode
 
-        plot_episode(result, plot)
+        plot_episode(result, plot, title=figure_title(object, task, result))
     if as_json:
         typer.echo(json.dumps(summary))
     else:
