@@ -197,9 +197,12 @@ class RigSession:
                 active.trial_id,
                 ESTOP_TRIAL_WAIT_S,
             )
+        # Jobs that are not trials (calibration sweeps) have negative ids: no trial row.
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
+        ids = [i for i in ids if i > 0]
         detail = reason if failure is None else f"{reason}; making the rig safe failed: {failure}"
-        self.store.record_event(self.kind, "estop", active.trial_id if active else None, detail)
+        trial_id = active.trial_id if active and active.trial_id > 0 else None
+        self.store.record_event(self.kind, "estop", trial_id, detail)
         return sorted(ids), failure
 
     async def _make_safe(self) -> str | None:
