@@ -4,13 +4,14 @@ Everything a driver, a virtual firmware or a rig raises derives from ``DeviceErr
 
     DeviceError
     ├── NotConnected          operation on a closed or never-opened device
+    │   └── StopLatched       a command refused because the device was stopped (reconnect)
     ├── DeviceTimeout         no answer within the command's deadline
     ├── ProtocolError         bytes that do not parse, resend storms, unexpected replies
     │   └── BoardReset        the board printed ``start`` mid-session (it rebooted)
     ├── SafetyLimitExceeded   a command outside the configured workspace, speed or pressure
     ├── DeviceHalted          the firmware halted (M112 / ``Error:Printer halted``)
     ├── PreparationFailed     jaw preparation did not settle within tolerance in time
-    └── PneumaticFault        a pneumatic port misbehaves (sensor dropout, leak, stuck valve)
+    └── PneumaticFault        a port misbehaves (dropout, leak, stuck valve, over-pressure)
 
 ``ConfigurationError`` (also a ``ValueError``) is raised for inconsistent settings before
 anything is sent.
@@ -25,6 +26,11 @@ class DeviceError(Exception):
 
 class NotConnected(DeviceError):
     """The device is not connected (never opened, closed, or unplugged)."""
+
+
+class StopLatched(NotConnected):
+    """A command that moves or adds air was refused: the device was stopped (e-stop) and
+    accepts only queries, vents and holds until it is connected again. Not a fault."""
 
 
 class DeviceTimeout(DeviceError):
@@ -52,7 +58,12 @@ class PreparationFailed(DeviceError):
 
 
 class PneumaticFault(DeviceError):
-    """A pneumatic port misbehaves: its sensor drops out, a held jaw leaks, a valve sticks."""
+    """A pneumatic port misbehaves: its sensor drops out, a held jaw leaks, a valve sticks,
+    a port reads above its limit. ``ports`` are the regulator ports (numbers) to vent."""
+
+    def __init__(self, message: str, *, ports: tuple[int, ...] = ()) -> None:
+        super().__init__(message)
+        self.ports = ports
 
 
 class ConfigurationError(DeviceError, ValueError):

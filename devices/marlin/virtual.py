@@ -8,13 +8,18 @@ prints ``start`` and a banner; numbered lines with checksums are checked on rece
 and the stepper counts; the emergency parser acts on ``M112``/``M410`` on receipt and the
 queued copy answers a no-op ``ok``; ``M112`` halts the board until the next reset.
 
-Simplification: a reset keeps the carriage position (a real board would believe it is at
+It speaks one of the ``DIALECTS`` of ``virtual_settings`` (where M114's position goes,
+the Count form, the resend request's form, text after ``ok``, idle ``wait`` lines, line
+endings). Simplification: a reset keeps the carriage position (a real board would believe it is at
 0, 0, 0 until homed); the board is marked un-homed either way.
 
 Faults (``faults.inject(name, value)``): ``drop_ok`` (count: the next oks are not sent),
 ``resend`` (count: the next numbered lines fail their checksum), ``garbage`` (count: noise
 bursts in the output), ``busy_stall`` (count: the next command stalls ``stall_s``, reporting busy),
-``board_reset`` and ``disconnect`` (act at the next tick).
+``board_reset`` and ``disconnect`` (act at the next tick); persistent ``silent`` (nothing
+more is sent, as a dead board's TX line; commands are still received and executed),
+``busy_forever`` (the running command never ends, reporting busy) and ``drip`` (every
+output byte goes out alone, ``value`` milliseconds apart).
 """
 
 from __future__ import annotations
@@ -61,7 +66,7 @@ class VirtualMarlin:
         self.endpoint = PtyEndpoint()
         self.faults = FaultSwitches(
             counted=("drop_ok", "resend", "garbage", "busy_stall", "board_reset", "disconnect"),
-            persistent=(),
+            persistent=("silent", "busy_forever", "drip"),
         )
         self.executed: list[ExecutedCommand] = []
         """Every command the firmware executed, in order (what tests assert on)."""
@@ -83,6 +88,12 @@ class VirtualMarlin:
         self._next_report = 0.0
         self._now = 0.0
         self._pending_rx = b""
+        self._ok_text = ""
+        """What the next ``ok`` carries after it (the dialect's M114 position on the ok)."""
+        self._next_wait = 0.0
+        self._outbox = bytearray()
+        """Output held back by the ``drip`` fault, sent a byte at a time."""
+        self._next_drip = 0.0
 
     @property
     def path(self) -> str:
@@ -118,11 +129,14 @@ class VirtualMarlin:
         if not self._halted:
             self._process(now)
             self._chatter(now)
+        self._drip(now)
         if self.world is not None:
             self.world.set_carriage_mm(self._planner.position(now))
 
     def next_wake(self, now: float) -> float:
         times = [now + 0.02]
+        if self._outbox:
+            times.append(self._next_drip)
         if self._boot_at is not None:
             times.append(self._boot_at)
         run = self._running
@@ -183,7 +197,8 @@ class VirtualMarlin:
     def _line_error(self, message: str, raw: str) -> None:
         self.rejected.append(raw)
         self._rx.clear()
-        self._emit([f"Error:{message}, Last Line: {self._last_n}", f"Resend: {self._last_n + 1}"])
+        resend = self.settings.dialect.resend_form.format(n=self._last_n + 1)
+        self._emit([f"Error:{message}, Last Line: {self._last_n}", resend])
         self._ok()
 
     def _emergency(self, word: str, now: float) -> None:
@@ -217,7 +232,7 @@ class VirtualMarlin:
 
     def _step(self, run: _Running, now: float) -> bool:
         """Advance the running command; True once it is done (its ``ok`` may go out)."""
-        if now < run.ready_at or now < run.stall_until:
+        if now < run.ready_at or now < run.stall_until or self.faults.get("busy_forever"):
             return False
         word, *_ = run.command.split() or [""]
         word = word.upper()
@@ -239,7 +254,13 @@ class VirtualMarlin:
             if not self._planner.empty(now):
                 return False
         elif word == "M114":
-            run.lines.append(format_position(self._target, self._counts(now)))
+            position = format_position(
+                self._target, self._counts(now), self.settings.dialect.count_form
+            )
+            if self.settings.dialect.position_on_ok:
+                self._ok_text = " " + position
+            else:
+                run.lines.append(position)
         elif word == "M115":
             run.lines.extend(capability_lines(self.settings))
         elif word == "M105":
@@ -287,6 +308,7 @@ class VirtualMarlin:
         self._rx.clear()
         self._pending_rx = b""
         self._running = None
+        self._outbox.clear()
         self._last_n = 0
         self._relative = False
         self._halted = False
@@ -296,25 +318,49 @@ class VirtualMarlin:
     # --- output -------------------------------------------------------------------------
 
     def _ok(self) -> None:
+        text, self._ok_text = self._ok_text or self.settings.dialect.ok_suffix, ""
         if self.faults.take("drop_ok"):
             return
         if self.settings.advanced_ok:
             free = self._planner.free_blocks(self._now)
-            self._emit([f"ok N{self._last_n} P{free} B{3 - min(len(self._queue), 3)}"])
+            self._emit([f"ok N{self._last_n} P{free} B{3 - min(len(self._queue), 3)}{text}"])
         else:
-            self._emit(["ok"])
+            self._emit([f"ok{text}"])
 
     def _emit(self, lines: list[str]) -> None:
         if not lines:
             return
-        data = "".join(f"{line}\n" for line in lines).encode("ascii")
+        newline = self.settings.dialect.newline
+        data = "".join(f"{line}{newline}" for line in lines).encode("ascii")
         if self.faults.take("garbage"):
             noise = bytes(self._rng.randrange(0x80, 0x100) for _ in range(self._rng.randint(3, 24)))
             cut = self._rng.randrange(len(data))
             data = data[:cut] + noise + (b"\n" if self._rng.random() < 0.5 else b"") + data[cut:]
+        if self.faults.get("silent"):
+            return
+        if self._outbox or self.faults.get("drip"):
+            self._outbox += data
+            return
         self.endpoint.write(data)
 
+    def _drip(self, now: float) -> None:
+        """Send held-back output one byte per ``drip`` interval (all at once once cleared)."""
+        if not self._outbox or now < self._next_drip:
+            return
+        interval = self.faults.get("drip")
+        if not interval:
+            self.endpoint.write(bytes(self._outbox))
+            self._outbox.clear()
+            return
+        self.endpoint.write(bytes(self._outbox[:1]))
+        del self._outbox[:1]
+        self._next_drip = now + float(interval) / 1000.0  # type: ignore[arg-type]
+
     def _chatter(self, now: float) -> None:
+        wait_s = self.settings.dialect.idle_wait_s
+        if wait_s > 0 and self._running is None and not self._queue and now >= self._next_wait:
+            self._next_wait = now + wait_s
+            self._emit(["wait"])
         period = self.settings.temperature_report_s
         if period <= 0 or now < self._next_report:
             return
