@@ -217,6 +217,7 @@ class HardwareProvider:
 
     async def open(self) -> None:
         await self.rig.connect()
+        self._needs_reconnect = False
 
     async def acquire(self, task: TaskSpec) -> Rig:
         if self._needs_reconnect or not self.rig.connected:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, TypeVar
 
 from devices.errors import DeviceError
+from devices.hardware_rig import HardwareRig
 from devices.rig import RigDescription
 from server.errors import RigBusy, RigUnavailable
 from server.rig_loop import RigLoop
@@ -66,6 +67,26 @@ class RigJob(Protocol):
         """Run on the rig's loop; record its own outcome; never raise for rig faults."""
 
 
+RECONNECT_JOB_ID = 0
+"""The session id of a reconnect (trials are positive, calibration runs negative)."""
+
+
+class ReconnectJob:
+    """Reopen a persistent rig (after a fault, or a failed start-up) as a job of its session,
+    so that it never overlaps a trial; ``result`` tells the caller how it went."""
+
+    def __init__(self) -> None:
+        self.result: concurrent.futures.Future[None] = concurrent.futures.Future()
+
+    async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
+        try:
+            await provider.open()
+        except (DeviceError, OSError) as exc:
+            self.result.set_exception(exc)
+        else:
+            self.result.set_result(None)
+
+
 @dataclass(eq=False)
 class ScheduledJob:
     trial_id: int
@@ -95,6 +116,13 @@ class RigSession:
     @property
     def connected(self) -> bool:
         return self.provider.connected
+
+    @property
+    def failure(self) -> str | None:
+        """Why the live hardware rig went safe, until it is reconnected."""
+        rig = self.provider.current
+        error = rig.failure if isinstance(rig, HardwareRig) else None
+        return None if error is None else f"{type(error).__name__}: {error}"
 
     async def start(self) -> None:
         """Open a persistent rig (virtual, hardware); a failure is kept, not raised."""

@@ -17,12 +17,13 @@ import threading
 import time
 from importlib import metadata
 
+from devices.errors import DeviceError
 from server.db_lock import DatabaseLock
 from server.errors import InvalidTrial, LogUnavailable, RigUnavailable, TrialNotFound
 from server.feeds import Feeds
 from server.models import TrialRequest
 from server.rig_providers import build_provider
-from server.rig_session import RigSession
+from server.rig_session import RECONNECT_JOB_ID, ReconnectJob, RigSession
 from server.settings import ServerSettings
 from server.step_writer import StepWriter
 from server.trial_runner import TrialServices, prepare_trial
@@ -124,8 +125,10 @@ class Supervisor:
                 f"new trials are refused while their steps cannot be stored: {self.writer.failure}"
             )
         if session.provider.persistent and not session.connected:
+            why = session.last_error or session.failure or "not opened"
             raise RigUnavailable(
-                f"rig {request.rig!r} is not connected: {session.last_error or 'not opened'}"
+                f"rig {request.rig!r} is not connected: {why}; once the fault is cleared,"
+                f" reconnect it with POST /rig/{request.rig}/reconnect"
             )
         job = prepare_trial(request, session.description, self.services)
         with self._admission:
@@ -136,6 +139,20 @@ class Supervisor:
         trial = self.store.get(row.id)
         assert trial is not None
         return trial
+
+    async def reconnect(self, kind: str) -> None:
+        """Reopen a persistent rig while nothing runs on it; ``RigUnavailable`` names why not."""
+        session = self.session(kind)
+        job = ReconnectJob()
+        with self._admission:
+            session.admit(queue=False)
+            session.enqueue(RECONNECT_JOB_ID, job)
+        try:
+            await asyncio.wrap_future(job.result)
+        except (DeviceError, OSError) as exc:
+            session.last_error = f"{type(exc).__name__}: {exc}"
+            raise RigUnavailable(f"rig {kind!r} did not reconnect: {session.last_error}") from None
+        session.last_error = None
 
     def trial(self, trial_id: int) -> TrialRow:
         row = self.store.get(trial_id)

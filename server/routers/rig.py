@@ -99,6 +99,21 @@ async def emergency_stop(sup: SupervisorDep, rig: RigName | None = None) -> Esto
     )
 
 
+@router.post(
+    "/rig/{kind}/reconnect",
+    dependencies=MUTATION,
+    responses={409: {"model": ErrorOut, "description": "busy, or the rig did not reconnect"}},
+)
+async def reconnect_rig(kind: RigName, sup: SupervisorDep) -> RigStatusOut:
+    """Reopen a rig that failed (at start-up or after a fault) without restarting the server.
+
+    Runs as a job of the rig's session, so it is refused (409) while a trial or another job
+    runs; the hardware rig then re-homes and prepares its jaws as at start-up.
+    """
+    await sup.reconnect(kind)
+    return get_rig_status(kind, sup)
+
+
 @router.get(
     "/rig/{kind}/status",
     responses={422: {"model": ErrorOut, "description": "rig not configured on this server"}},

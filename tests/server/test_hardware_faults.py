@@ -101,6 +101,22 @@ def test_trial_clock_and_estop_with_a_hung_gantry(tmp_path: Path, firmwares: Fir
             assert "the gantry on" in aborted["reason"], aborted["reason"]
             rig = {r["kind"]: r for r in c.get("/rig").json()["rigs"]}["hardware"]
             assert not rig["connected"]
+
+            # Until it is reconnected, the failed rig refuses trials and says how to recover.
+            refused = c.post("/trials", json={"rig": "hardware"})
+            assert refused.status_code == 409, refused.text
+            assert "POST /rig/hardware/reconnect" in refused.json()["message"]
+            busy_free = c.post("/rig/hardware/reconnect")  # the fault is still armed
+            assert busy_free.status_code == 409, busy_free.text
+            assert "did not reconnect" in busy_free.json()["message"]
+            firmwares.arm("clear")
+            back = c.post("/rig/hardware/reconnect", timeout=60)
+            assert back.status_code == 200, back.text
+            assert back.json()["connected"] and back.json()["last_error"] is None
+            third = c.post("/trials", json={"rig": "hardware"})
+            assert third.status_code == 201, third.text
+            first_steps(c, third.json()["id"], 3)
+            c.post(f"/trials/{third.json()['id']}/abort")
     finally:
         server.stop()
 
