@@ -1,52 +1,65 @@
-"""SNSNetwork against Eq. 1 integrated by scipy, its exact steady state, torch and bad input."""
+"""SNSNetwork against Eq. 1 of the raw parameters (one step, scipy), torch, and bad input."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import torch
-from scipy.integrate import solve_ivp
 
 from controllers.errors import ParameterError
 from controllers.sns import SNSNetwork
 from controllers.sns_torch import SNSLayer
+from tests.reference.eq1 import random_raw
 
 
 def random_network(seed: int, dt: float, n: int = 6) -> tuple[SNSNetwork, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    c_m = rng.uniform(0.05, 0.5, n)
-    g_m = rng.uniform(0.5, 2.0, n)
-    e_r = rng.uniform(-0.2, 0.2, n)
-    e_lo = rng.uniform(-0.5, 0.0, n)
-    e_hi = e_lo + rng.uniform(0.5, 1.5, n)
-    g = rng.uniform(0.0, 1.0, (n, n)) * (rng.random((n, n)) < 0.5)
-    e_syn = rng.uniform(-2.0, 3.0, (n, n))
-    current = rng.uniform(-0.5, 1.5, n) * g_m
-    return SNSNetwork.from_conductances(c_m, g_m, e_r, e_lo, e_hi, g, e_syn, dt), current
+    raw, current = random_raw(seed, n)
+    return raw.network(dt), current
 
 
-def reference(net: SNSNetwork, current: np.ndarray, t_end: float, times: np.ndarray) -> np.ndarray:
-    sol = solve_ivp(
-        lambda _t, u: net.derivative(u, current),
-        (0.0, t_end),
-        net.E_r,
-        t_eval=times,
-        rtol=1e-10,
-        atol=1e-12,
-        method="LSODA",
-    )
-    assert sol.success
-    return sol.y.T
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_one_step_is_eqs_3_to_6_of_the_raw_parameters(seed: int) -> None:
+    raw, current = random_raw(seed)
+    rng = np.random.default_rng(seed + 100)
+    for dt in (0.1, 0.01):
+        net, stepper = raw.network(dt), raw.network(dt).stepper()
+        u = rng.uniform(-0.6, 1.6, (5, raw.n))
+        for row in u:
+            expected = raw.semi_implicit_step(row, current, dt)
+            np.testing.assert_allclose(net.step(row, current), expected, rtol=1e-12, atol=1e-12)
+            stepper.u[:] = row
+            np.testing.assert_allclose(stepper.step(current), expected, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(net.step(u, current), [raw.semi_implicit_step(r, current, dt)
+                                                          for r in u], rtol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_derivative_is_the_eq1_right_hand_side(seed: int) -> None:
+    raw, current = random_raw(seed)
+    net = raw.network(0.1)
+    for u in np.random.default_rng(seed).uniform(-0.6, 1.6, (6, raw.n)):
+        np.testing.assert_allclose(net.derivative(u, current), raw.rhs(u, current), rtol=1e-10)
+
+
+def test_stepper_resets_to_rest_and_runs_in_float32() -> None:
+    raw, current = random_raw(7)
+    net = raw.network(0.05)
+    stepper = net.stepper(np.float32)
+    for _ in range(30):
+        stepper.step(current)
+    np.testing.assert_allclose(stepper.u, net.simulate(np.tile(current, (30, 1)))[-1], atol=1e-5)
+    stepper.reset()
+    np.testing.assert_array_equal(stepper.u, raw.E_r.astype(np.float32))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_semi_implicit_steps_converge_to_eq1(seed: int) -> None:
     errors = []
     for dt in (0.02, 0.01, 0.005):
-        net, current = random_network(seed, dt)
+        raw, current = random_raw(seed)
         steps = round(1.0 / dt)
-        u = net.simulate(np.tile(current, (steps, 1)))
-        ref = reference(net, current, 1.0, dt * np.arange(1, steps + 1))
+        u = raw.network(dt).simulate(np.tile(current, (steps, 1)))
+        ref = raw.integrate(current, 1.0, dt * np.arange(1, steps + 1))
         errors.append(np.abs(u - ref).max())
     assert errors[0] > errors[1] > errors[2]
     assert errors[1] / errors[2] > 1.7  # first order in dt: halving dt halves the error
@@ -55,10 +68,10 @@ def test_semi_implicit_steps_converge_to_eq1(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", [3, 4])
 def test_steady_state_is_exact_for_any_dt(seed: int) -> None:
-    net, current = random_network(seed, dt=0.5)
-    u = net.simulate(np.tile(current, (400, 1)))[-1]
-    assert np.abs(net.derivative(u, current) * net.tau).max() < 1e-12
-    ref = reference(net, current, 60.0, np.array([60.0]))[-1]
+    raw, current = random_raw(seed)
+    u = raw.network(dt=0.5).simulate(np.tile(current, (400, 1)))[-1]
+    assert np.abs(raw.rhs(u, current) * raw.C_m).max() < 1e-12
+    ref = raw.integrate(current, 60.0, np.array([60.0]))[-1]
     np.testing.assert_allclose(u, ref, atol=1e-8)
 
 
