@@ -9,9 +9,12 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
+
+if TYPE_CHECKING:
+    from sim.rig import ForceSensing
 
 Triple = tuple[float, float, float]
 
@@ -32,10 +35,10 @@ def _print_summary(summary: dict[str, Any]) -> None:
     typer.echo(f"  max jaw force {summary['max_jaw_force_n']:.1f} N")
 
 
-def _sweep(n: int, seed: int, workers: int, as_json: bool) -> None:
+def _sweep(n: int, seed: int, workers: int, as_json: bool, force_sensing: ForceSensing) -> None:
     from sim.sweep import run_sweep
 
-    result = run_sweep(n, seed=seed, workers=workers)
+    result = run_sweep(n, seed=seed, workers=workers, force_sensing=force_sensing)
     summary = result.summary()
     if as_json:
         typer.echo(json.dumps(summary))
@@ -77,12 +80,22 @@ def sim(
     gui: Annotated[bool, typer.Option("--gui", help="open the PyBullet viewer")] = False,
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
     workers: Annotated[int, typer.Option("--workers", help="processes for --sweep")] = 2,
+    force_sensing: Annotated[
+        str,
+        typer.Option(
+            "--force-sensing",
+            help="jaw forces the controller reads: contact (simulated) or proxy (as the hardware)",
+        ),
+    ] = "contact",
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
 
+    if force_sensing not in ("contact", "proxy"):
+        _fail(f"--force-sensing must be contact or proxy, got {force_sensing!r}")
+    sensing = cast("ForceSensing", force_sensing)
     if sweep is not None:
-        _sweep(sweep, seed, workers, as_json)
+        _sweep(sweep, seed, workers, as_json, sensing)
         return
     import asyncio
 
@@ -107,7 +120,7 @@ def sim(
     controller = GrasperController.load()
 
     async def episode() -> Any:
-        rig = SimRig(task, gui=gui)
+        rig = SimRig(task, gui=gui, force_sensing=sensing)
         try:
             return await run_episode(rig, controller, task, max_time_s=max_time)
         finally:

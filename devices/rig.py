@@ -62,6 +62,10 @@ class Observation:
     """Radial contraction of the closure muscle, mm (hardware: from the muscle calibration)."""
     object_position: Vec3 | None = None
     """True object centre when the rig can know it (simulation), else ``None``."""
+    contact_forces: Vec3 | None = None
+    """True contact force per jaw when the rig can know it (simulation), else ``None``."""
+    proxy_forces: Vec3 | None = None
+    """Pressure force proxy per jaw when the rig computes it beside ``jaw_forces``, else None."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -30,6 +30,12 @@ class VirtualWorld(Protocol):
     def jaw_forces(self) -> Vec3:
         """Contact force on each jaw, newtons."""
 
+    def jaw_pressures(self, held_psig: Vec3) -> Vec3 | None:
+        """Cavity pressure of each jaw held at ``held_psig``, if the world models the cavity.
+
+        ``None``: the regulator derives the pressure from the force (the proxy's inverse).
+        """
+
 
 class EmptyWorld:
     """A world with nothing in the grasper: contact forces are always zero."""
@@ -49,3 +55,6 @@ class EmptyWorld:
 
     def jaw_forces(self) -> Vec3:
         return (0.0, 0.0, 0.0)
+
+    def jaw_pressures(self, held_psig: Vec3) -> Vec3 | None:
+        return None

@@ -108,6 +108,10 @@ class StepRecord:
     muscle_pressure: float
     radial_contraction_mm: float
     object_position: Vec3 | None
+    contact_forces: Vec3 | None = None
+    """Simulated contact force per jaw, when the rig knows it."""
+    proxy_forces: Vec3 | None = None
+    """Pressure force proxy per jaw, when the rig computes it beside ``jaw_forces``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -256,6 +260,8 @@ async def run_episode(
                 muscle_pressure=obs.muscle_pressure,
                 radial_contraction_mm=obs.radial_contraction_mm,
                 object_position=obs.object_position,
+                contact_forces=obs.contact_forces,
+                proxy_forces=obs.proxy_forces,
             )
             if keep_steps:
                 steps.append(record)

@@ -3,7 +3,8 @@
 Columns: ``t, phase, phase_name``, the 12 controller inputs (``x_g .. z_t, F1, F2, F3``),
 the motor outputs (``x_c, y_c, z_c, jaw_c``), the command actually sent (``sent_x ..
 sent_jaw_mm``), jaw pressures ``P1 .. P3`` and ``P_muscle`` (psig),
-``contraction_mm``, the object position ``obj_x .. obj_z`` (empty when unknown), then
+``contraction_mm``, the object position ``obj_x .. obj_z``, the contact forces
+``Fc1 .. Fc3`` and the pressure proxy ``Fp1 .. Fp3`` (N; each empty when unknown), then
 every neuron's activity as ``neuron.<name>``. Floats are written with ``repr`` so equal
 episodes give byte-identical files.
 """
@@ -21,6 +22,7 @@ FIXED_COLUMNS = (
     "t", "phase", "phase_name", *INPUT_COLUMNS,
     "x_c", "y_c", "z_c", "jaw_c", "sent_x", "sent_y", "sent_z", "sent_jaw_mm",
     "P1", "P2", "P3", "P_muscle", "contraction_mm", "obj_x", "obj_y", "obj_z",
+    "Fc1", "Fc2", "Fc3", "Fp1", "Fp2", "Fp3",
 )  # fmt: skip
 
 
@@ -31,11 +33,14 @@ def header(neurons: Sequence[str]) -> list[str]:
 def row(step: StepRecord, neurons: Sequence[str]) -> list[object]:
     s = step.sent
     obj: Sequence[object] = step.object_position or ("", "", "")
+    contact: Sequence[object] = step.contact_forces or ("", "", "")
+    proxy: Sequence[object] = step.proxy_forces or ("", "", "")
     return [
         repr(step.t), step.phase, step.phase_name, *map(repr, step.inputs),
         *map(repr, step.motor), repr(s.x), repr(s.y), repr(s.z), repr(s.radial_contraction_mm),
         *map(repr, step.jaw_pressures), repr(step.muscle_pressure),
-        repr(step.radial_contraction_mm), *(repr(v) if v != "" else "" for v in obj),
+        repr(step.radial_contraction_mm),
+        *(repr(v) if v != "" else "" for v in (*obj, *contact, *proxy)),
         *(repr(step.activities[n]) for n in neurons),
     ]  # fmt: skip
 

@@ -9,11 +9,11 @@ One multibody holds the gantry and the grasper, rooted at the gantry origin:
   value is the radial contraction; POSITION_CONTROL toward the contraction that the
   current muscle pressure gives through the inverse of Eq. 9;
 - links 4, 6, 8: the jaw faces, rigid pads on their own prismatic joint (value = indentation
-  l >= 0, pushed outward by the object) driven in TORQUE_CONTROL with the Eq. 7 force
-  F(P(l), l) inward, where P(l) is the closed cavity's pressure (``JawPressureModel``).
-  This reproduces the fitted jaw whatever number of contact points PyBullet creates
-  (SPEC 4). A small viscous term (``PAD_DAMPING_N_S_M``) stands in for the elastomer's
-  damping.
+  l >= 0, pushed outward by the object) driven in TORQUE_CONTROL with the force of
+  ``sim.jaw_model.JawModel``: Eq. 7 at the closed cavity's pressure P(l), ramped in over
+  the first 0.2 mm. This reproduces the fitted jaw whatever number of contact points
+  PyBullet creates; the reported jaw force is the same value. A small viscous term
+  (``PAD_DAMPING_N_S_M``) stands in for the elastomer's damping.
 
 Only the pads collide. Friction: PyBullet multiplies the two bodies' coefficients, so the
 pads and the platform have 1.0 and the object carries the task's friction.
@@ -31,6 +31,7 @@ from devices.calibration import JawCalibration, MuscleCalibration
 from sim.bodies import build_task_bodies, load_gantry
 from sim.errors import SimulationDiverged
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_PRESSURE_MODEL, GrasperGeometry, JawPressureModel
+from sim.jaw_model import JawModel
 from sim.physics_params import (
     GANTRY_FORCE_CAP_N,
     GANTRY_MAX_SPEED_M_S,
@@ -40,7 +41,6 @@ from sim.physics_params import (
     MUSCLE_FORCE_N_PER_PSI,
     MUSCLE_RING_STIFFNESS_N_PER_M,
     PAD_DAMPING_N_S_M,
-    PAD_ONSET_MM,
     PAD_STOP_N_PER_M,
     PHYSICS_HZ,
     ROLLING_FRICTION,
@@ -81,6 +81,7 @@ class GrasperScene:
         self.jaw = jaw or JawCalibration()
         self.muscle_cal = muscle or MuscleCalibration()
         self.pressure_model = pressure_model
+        self.pad = JawModel(self.jaw, pressure_model)
         lagged = task.pneumatics if pneumatics is None else pneumatics
         self.muscle = PressureLag(MUSCLE_LAG, enabled=lagged)
         self.jaw_base = [PressureLag(JAW_LAG, enabled=lagged) for _ in range(3)]
@@ -230,15 +231,13 @@ class GrasperScene:
         if self._jaws_inflating:
             for lag in self.jaw_base:
                 lag.step(dt)
-        force_of, pressure_of = self.jaw.force, self.pressure_model.pressure
+        force_of = self.pad.force
         limit = self._max_indentation_m
         torques = []
         for base, (pos, vel, _, _) in zip(
             self.jaw_base, self._get_joint_states(self.gantry, self.pad_joints), strict=True
         ):
-            l_mm = 1000.0 * pos
-            onset = min(max(l_mm / PAD_ONSET_MM, 0.0), 1.0)
-            force = force_of(pressure_of(base.pressure, l_mm), l_mm) * onset if onset else 0.0
+            force = force_of(base.pressure, 1000.0 * pos)
             stop = PAD_STOP_N_PER_M * (max(-pos, 0.0) - max(pos - limit, 0.0))
             torques.append(stop - force - PAD_DAMPING_N_S_M * vel)
         self._set_motors(self.gantry, self.pad_joints, self._torque_mode, forces=torques)
@@ -272,17 +271,16 @@ class GrasperScene:
         return (x, y, z)
 
     def jaw_state(self) -> JawState:
-        """Per jaw: Eq. 7 force at the cavity pressure when the pad touches the object, else 0."""
+        """Per jaw: the force the pad applies (``JawModel.force``) while it touches the object."""
         c = self.client
         forces, pressures, indentations, contacts = [], [], [], []
         for k, (base, (pos, *_)) in enumerate(
             zip(self.jaw_base, c.getJointStates(self.gantry, self.pad_joints), strict=True)
         ):
             l_mm = max(1000.0 * pos, 0.0)
-            pressure = self.pressure_model.pressure(base.pressure, l_mm)
             touching = bool(c.getContactPoints(self.gantry, self.object, self.pad_joints[k], -1))
-            forces.append(self.jaw.force(pressure, l_mm) if touching else 0.0)
-            pressures.append(pressure)
+            forces.append(self.pad.force(base.pressure, l_mm) if touching else 0.0)
+            pressures.append(self.pad.pressure(base.pressure, l_mm))
             indentations.append(l_mm)
             contacts.append(touching)
         return JawState(

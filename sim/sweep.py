@@ -21,6 +21,7 @@ import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from multiprocessing import get_context
 from typing import Any
 
@@ -28,6 +29,7 @@ import numpy as np
 
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_RANGE, HOVER_HEIGHT_M
 from sim.objects import ObjectSpec, Shape
+from sim.rig import ForceSensing
 from sim.task import TaskSpec
 
 BED_HALF_M = 0.255
@@ -84,7 +86,9 @@ def random_task(seed: int) -> TaskSpec:
 _CONTROLLER: Any = None
 
 
-def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any]:
+def run_task_episode(
+    task: TaskSpec, max_time_s: float = 120.0, force_sensing: ForceSensing = "contact"
+) -> dict[str, Any]:
     """One episode of ``task`` with the shipped controller; returns its JSON summary."""
     import asyncio
 
@@ -97,7 +101,7 @@ def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any
         _CONTROLLER = GrasperController.load()
 
     async def episode() -> dict[str, Any]:
-        rig = SimRig(task)
+        rig = SimRig(task, force_sensing=force_sensing)
         try:
             result = await run_episode(rig, _CONTROLLER, task, max_time_s=max_time_s,
                                        keep_steps=False)  # fmt: skip
@@ -108,9 +112,9 @@ def run_task_episode(task: TaskSpec, max_time_s: float = 120.0) -> dict[str, Any
     return asyncio.run(episode())
 
 
-def _run_seed(seed: int) -> dict[str, Any]:
+def _run_seed(seed: int, force_sensing: ForceSensing = "contact") -> dict[str, Any]:
     task = random_task(seed)
-    summary = run_task_episode(task)
+    summary = run_task_episode(task, force_sensing=force_sensing)
     summary["seed"] = seed
     summary["task"] = task.to_dict()
     return summary
@@ -146,15 +150,18 @@ def _failure_kind(reason: str) -> str:
     return "".join(ch for ch in reason.split(" after ")[0] if not ch.isdigit()).replace(".", "")
 
 
-def run_sweep(n: int, seed: int = 0, workers: int = 2) -> SweepResult:
+def run_sweep(
+    n: int, seed: int = 0, workers: int = 2, force_sensing: ForceSensing = "contact"
+) -> SweepResult:
     """Run ``n`` random episodes on ``workers`` processes (1: in this process)."""
+    run = partial(_run_seed, force_sensing=force_sensing)
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(n)]
     start = time.perf_counter()
     if workers <= 1:
-        episodes = [_run_seed(s) for s in seeds]
+        episodes = [run(s) for s in seeds]
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            episodes = list(pool.map(_run_seed, seeds, chunksize=max(1, n // (4 * workers))))
+            episodes = list(pool.map(run, seeds, chunksize=max(1, n // (4 * workers))))
     result = SweepResult(episodes, time.perf_counter() - start, max(workers, 1))
     for e in episodes:
         if not e["success"]:

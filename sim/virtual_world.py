@@ -13,7 +13,12 @@ physics, in the hardware's own units:
 - ``step(dt)``: advances PyBullet by ``dt``, carrying fractions of a physics step over to
   the next call so that many small steps add up to the right time; raises
   ``sim.errors.SimulationDiverged`` on NaN or when the object leaves the world;
-- ``jaw_forces()``: the simulated contact force per jaw (Eq. 7 at the cavity pressure).
+- ``jaw_forces()``: the simulated contact force per jaw (``sim.jaw_model``: Eq. 7 at the
+  cavity pressure, ramped in at contact);
+- ``jaw_pressures(held)``: each closed cavity's pressure, compressed by its pad's
+  indentation from the regulator's held air (``JawPressureModel``), so the regulator
+  reports what its sensors would read and the hardware rig's force proxy sees the
+  simulated pressure rise.
 
 The jaws are inflated to 1 psig at construction and held closed, as after the hardware's
 preparation. ``object_position()`` and ``close()`` are extras for tests and the CLI.
@@ -57,6 +62,14 @@ class SimWorld:
 
     def jaw_forces(self) -> Vec3:
         return self.scene.jaw_state().forces_n
+
+    def jaw_pressures(self, held_psig: Vec3) -> Vec3:
+        indentations = self.scene.jaw_state().indentations_mm
+        p1, p2, p3 = (
+            self.scene.pad.pressure(held, l_mm)
+            for held, l_mm in zip(held_psig, indentations, strict=True)
+        )
+        return (p1, p2, p3)
 
     def object_position(self) -> Vec3:
         return self.scene.object_position()

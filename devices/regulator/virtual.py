@@ -3,9 +3,11 @@
 It speaks the binary frames of SPEC section 6: a ready text frame when the host opens the
 port, then one pressure frame after every valid command. Each port's air follows a
 first-order response toward what its valves connect it to (supply, vacuum, atmosphere or
-the set-point); a held port keeps its air. A jaw's reported pressure is its air pressure
-plus the rise its contact force causes, through the inverse of the force proxy
-(``ForceProxy.pressure_for`` with the held air as baseline), plus seeded sensor noise.
+the set-point); a held port keeps its air. A jaw's reported pressure is the cavity
+pressure the world models for its air (``VirtualWorld.jaw_pressures``: the simulation
+compresses the closed cavity); a world that models no cavity gives the air pressure plus
+the rise its contact force causes through the inverse of the force proxy
+(``ForceProxy.pressure_for`` with the held air as baseline). Seeded sensor noise is added.
 
 Action START (3) is not specified beyond its name; here it resumes tracking the port's last
 set-point.
@@ -170,11 +172,16 @@ class VirtualRegulator:
 
     def _reported(self) -> tuple[float, float, float, float]:
         s = self.settings
-        forces = self.world.jaw_forces() if self.world is not None else (0.0, 0.0, 0.0)
+        j1, j2, j3 = (self._ports[jaw].pressure for jaw in JAWS)
+        air = (j1, j2, j3)
+        cavity = self.world.jaw_pressures(air) if self.world is not None else None
         values = [self._ports[Port.MUSCLE].pressure]
-        for jaw, force in zip(JAWS, forces, strict=True):
-            proxy = replace(s.force_proxy, baseline_psig=self._ports[jaw].pressure)
-            values.append(proxy.pressure_for(force))
+        if cavity is not None:
+            values.extend(cavity)
+        else:
+            forces = self.world.jaw_forces() if self.world is not None else (0.0, 0.0, 0.0)
+            for held, force in zip(air, forces, strict=True):
+                values.append(replace(s.force_proxy, baseline_psig=held).pressure_for(force))
         noisy = [v + self._rng.gauss(0.0, s.noise_psig) for v in values]
         dropout = self._faulty_port("sensor_dropout")
         if dropout is not None:
