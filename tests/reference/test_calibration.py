@@ -123,11 +123,30 @@ def test_eq9_inverse_is_accurate_between_table_points() -> None:
         assert MUSCLE.contraction_for(MUSCLE.pressure_for(float(dr))) == pytest.approx(dr, abs=0.01)
 
 
-def test_a_muscle_profile_that_is_not_monotonic_is_refused() -> None:
-    with pytest.raises(
-        ConfigurationError, match=re.escape("'bent' is not monotonic on 0..19.0 mm")
-    ):
-        MuscleCalibration(coefficients=(0, 0, 0, 0, -1.0, 2.0), profile_id="bent")
+def _cubic_with_a_dip(at: float, half_width: float) -> tuple[float, ...]:
+    """(dr - a)^3 - eps (dr - a) without its constant: falls only within a +- half_width."""
+    eps = 3 * half_width**2
+    return (0.0, 0.0, 0.0, 1.0, -3 * at, 3 * at**2 - eps)
+
+
+@pytest.mark.parametrize(
+    "coefficients",
+    [
+        (0, 0, 0, 0, -1.0, 2.0),  # falls beyond 1 mm
+        (0, 0, 0, 0, 1.0, -1.0),  # falls below 0.5 mm only
+        (0, 0, 0, 0, 0, 0),  # flat
+        _cubic_with_a_dip(10.1, 0.05),  # dips over 0.1 mm around 10.1 mm
+    ],
+)
+def test_a_muscle_profile_that_is_not_monotonic_is_refused(coefficients: tuple[float, ...]) -> None:
+    message = re.escape("'bent' is not monotonic on 0..19.0 mm")
+    with pytest.raises(ConfigurationError, match=message):
+        MuscleCalibration(coefficients=coefficients, profile_id="bent")
+
+
+def test_a_profile_monotonic_only_on_its_valid_range_is_accepted() -> None:
+    rising_to_50mm = MuscleCalibration(coefficients=(0, 0, 0, 0, -0.01, 1.0))
+    assert rising_to_50mm.pressure_for(19.0) == pytest.approx(19.0 - 3.61)
     wide = MuscleCalibration(coefficients=(0, 0, 0, 0, 0, 0.5), max_contraction_mm=30.0)
     assert wide.pressure_for(30.0) == pytest.approx(15.0)
     assert wide.contraction_for(15.0) == pytest.approx(30.0)
@@ -145,6 +164,11 @@ def test_proxy_is_five_newtons_per_psi_above_a_fifth_of_a_psi(
     pressure: float, force: float
 ) -> None:
     assert ForceProxy().force(pressure) == pytest.approx(force, abs=1e-9)
+
+
+def test_proxy_needs_a_rise_strictly_above_its_threshold() -> None:
+    assert ForceProxy(baseline_psig=0.0).force(0.2) == 0.0
+    assert ForceProxy(baseline_psig=0.0).force(0.2000001) == pytest.approx(1.0000005)
 
 
 def test_proxy_baseline_and_inverse() -> None:
