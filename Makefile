@@ -7,7 +7,7 @@ WHEELS ?= /opt/wheels
 PIP_FLAGS := $(if $(wildcard $(WHEELS)),--find-links $(WHEELS),)
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: serve test lint typecheck pytest bench clean system-deps
+.PHONY: serve test lint typecheck pytest bench mutation clean system-deps
 
 $(BIN)/grasper: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,10 @@ test: lint typecheck pytest
 
 bench: $(BIN)/grasper
 	$(BIN)/python -m bench
+
+# Mutation scores per module (mutmut, in a scratch copy; minutes, not part of `make test`).
+mutation: $(BIN)/grasper
+	$(BIN)/python -m bench.mutation $(TARGETS)
 
 clean:
 	rm -rf $(VENV) .mypy_cache .ruff_cache .pytest_cache

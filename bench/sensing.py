@@ -13,15 +13,19 @@ duration of each phase and of the whole task, and the paired ratio proxy / conta
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import statistics
+from pathlib import Path
 from typing import Any
 
 ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII")
 
 
 def _durations(episode: dict[str, Any]) -> dict[str, float]:
+    """Seconds per phase (0 for a phase the task skipped, e.g. I when it starts near the object)."""
     spans = {p["phase"]: p["end_s"] - p["start_s"] for p in episode["phases"]}
-    return {**{r: spans[r] for r in ROMAN if r in spans}, "total": episode["sim_time_s"]}
+    return {**{r: spans.get(r, 0.0) for r in ROMAN}, "total": episode["sim_time_s"]}
 
 
 def compare(n: int, seed: int, workers: int) -> dict[str, Any]:
@@ -38,7 +42,7 @@ def compare(n: int, seed: int, workers: int) -> dict[str, Any]:
             "phase": key,
             "contact_s": statistics.median(c for c, _ in pairs),
             "proxy_s": statistics.median(p for _, p in pairs),
-            "ratio": statistics.median(p / c for c, p in pairs if c > 0),
+            "ratio": statistics.median([p / c for c, p in pairs if c > 0] or [math.nan]),
         })  # fmt: skip
     return {
         "episodes": n,
@@ -48,6 +52,7 @@ def compare(n: int, seed: int, workers: int) -> dict[str, Any]:
         "wall_time_s": {mode: round(run.wall_time_s, 1) for mode, run in runs.items()},
         "paired": len(both),
         "phases": rows,
+        "raw": {mode: run.episodes for mode, run in runs.items()},
     }
 
 
@@ -56,8 +61,11 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=100, help="random tasks per option")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", type=Path, help="also write every episode's summary here")
     args = parser.parse_args()
     out = compare(args.n, args.seed, args.workers)
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=1))
     rate = out["success_rate"]
     print(f"{out['episodes']} tasks, seed {out['seed']}: success contact"
           f" {100 * rate['contact']:.0f} %, proxy {100 * rate['proxy']:.0f} %;"
