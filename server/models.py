@@ -36,6 +36,11 @@ class TrialOptions(Strict):
         None, description="grasper position at t = 0 (sim; default above and beside the object)"
     )
     pneumatics: bool = Field(True, description="sim: pneumatic lag model of the muscle")
+    force_sensing: Literal["contact", "proxy"] | None = Field(
+        None,
+        description="sim: the jaw force the controller reads, the simulated contact force"
+        " (default) or the hardware's pressure proxy; the other rigs always read the proxy",
+    )
     max_duration_s: float = Field(
         120.0, gt=0.0, le=3600.0, description="the trial fails if not done after this long"
     )

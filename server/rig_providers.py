@@ -22,7 +22,7 @@ from devices.marlin.virtual import VirtualMarlinSettings
 from devices.rig import Rig, RigDescription
 from devices.virtual_hardware import VirtualHardware
 from server.settings import ServerSettings
-from sim.rig import SimRig
+from sim.rig import ForceSensing, SimRig
 from sim.task import TaskSpec
 from sim.virtual_world import SimWorld
 
@@ -47,8 +47,8 @@ class RigProvider(Protocol):
     async def open(self) -> None:
         """Open a persistent rig at start-up (no-op for per-trial rigs)."""
 
-    async def acquire(self, task: TaskSpec) -> Rig:
-        """A connected rig ready for a trial of ``task``."""
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
+        """A connected rig ready for a trial of ``task`` (``force_sensing``: simulated rigs)."""
 
     async def release(self, rig: Rig, *, clean: bool) -> None:
         """After a trial (``clean``: it ended normally): close it unless it is persistent."""
@@ -97,8 +97,8 @@ class SimProvider(_PerTrialProvider):
     def __init__(self) -> None:
         super().__init__(SimRig(TaskSpec()).description)
 
-    async def acquire(self, task: TaskSpec) -> Rig:
-        rig = SimRig(task)
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
+        rig = SimRig(task, force_sensing=force_sensing)
         await rig.connect()
         self._current = rig
         return rig
@@ -135,7 +135,7 @@ class VirtualProvider(_PerTrialProvider):
         self._hardware: VirtualHardware | None = None
         self._world: SimWorld | None = None
 
-    async def acquire(self, task: TaskSpec) -> Rig:
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
         self._world = SimWorld(task, self.settings.frame)
         start_mm = self.settings.frame.to_mm(task.start_position)
         # The virtual board homes to the task's start, so the homing rig begins there.
@@ -198,7 +198,7 @@ class HardwareProvider:
     async def open(self) -> None:
         await self.rig.connect()
 
-    async def acquire(self, task: TaskSpec) -> Rig:
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
         if self._needs_reconnect or not self.rig.connected:
             await self.rig.connect()
             self._needs_reconnect = False

@@ -40,7 +40,7 @@ from sim.episode import EpisodeController, EpisodeResult, StepRecord, run_episod
 from sim.errors import InvalidPosition, TaskError
 from sim.geometry import HOVER_HEIGHT_M
 from sim.objects import PRESETS, ObjectSpec, preset
-from sim.rig import SimRig
+from sim.rig import ForceSensing, SimRig
 from sim.task import TaskSpec
 
 log = logging.getLogger(__name__)
@@ -108,6 +108,10 @@ def prepare_trial(
 ) -> TrialJob:
     if request.rig != "sim" and not request.realtime:
         raise InvalidTrial("realtime", f"the {request.rig} rig always runs in real time")
+    if request.rig != "sim" and request.options.force_sensing == "contact":
+        raise InvalidTrial(
+            "options.force_sensing", f"the {request.rig} rig reads the pressure proxy only"
+        )
     task = build_task(request, description.workspace)
     paced = request.realtime or description.realtime
     config = {
@@ -118,7 +122,8 @@ def prepare_trial(
         "max_duration_s": request.options.max_duration_s,
         "software_version": services.software_version,
     }
-    return TrialJob(task, config, paced, description.control_period_s, services)
+    sensing = request.options.force_sensing or "contact"
+    return TrialJob(task, config, paced, description.control_period_s, services, sensing)
 
 
 @dataclass
@@ -196,6 +201,7 @@ class TrialJob:
     paced: bool
     period_s: float
     services: TrialServices
+    force_sensing: ForceSensing = "contact"
 
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
         from controllers import PHASE_NAMES, ControllerError, GrasperController
@@ -208,7 +214,7 @@ class TrialJob:
         result: EpisodeResult | None = None
         try:
             controller = GrasperController.load()
-            rig = await provider.acquire(self.task)
+            rig = await provider.acquire(self.task, force_sensing=self.force_sensing)
             names = list(controller.activities)
             config = {
                 **self.config,
