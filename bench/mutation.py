@@ -35,13 +35,13 @@ KILLED = ("killed", "timeout", "caught by type check", "segfault")
 class Target:
     module: str
     tests: tuple[str, ...]
-    only: str = "*"
-    """Glob over mutant names, to score one class of a larger module (``_method_glob``)."""
+    only: tuple[str, ...] = ("*",)
+    """Globs over mutant names, to score some methods of a larger module (``_method_glob``)."""
 
 
-def _method_glob(module: str, cls: str) -> str:
+def _method_glob(module: str, cls: str, *methods: str) -> tuple[str, ...]:
     """mutmut names a method's mutants ``<module>.x\u01c1<Class>\u01c1<method>__mutmut_<n>``."""
-    return f"{module}.x\u01c1{cls}\u01c1*"
+    return tuple(f"{module}.x\u01c1{cls}\u01c1{m}__mutmut_*" for m in methods or ("*",))
 
 
 TARGETS = {
@@ -67,6 +67,18 @@ TARGETS = {
         "devices/regulator/driver.py",
         ("tests/reference/test_limits.py",),
         _method_glob("devices.regulator.driver", "PressureLimits"),
+    ),
+    "gantry_checks": Target(
+        "devices/marlin/driver.py",
+        ("tests/devices/test_gantry.py",),
+        _method_glob("devices.marlin.driver", "MarlinGantry", "move", "feed_limit"),
+    ),
+    "regulator_checks": Target(
+        "devices/regulator/driver.py",
+        ("tests/devices/test_regulator.py",),
+        _method_glob(
+            "devices.regulator.driver", "PneumaticRegulator", "send", "set_muscle_contraction"
+        ),
     ),
 }
 
@@ -107,11 +119,11 @@ def _mutmut(here: Path, *args: str) -> str:
 
 def run_target(name: str, target: Target, workdir: Path) -> dict[str, object]:
     here = _prepare(name, target, workdir)
-    _mutmut(here, "run", target.only)
+    _mutmut(here, "run", *target.only)
     statuses: dict[str, str] = {}
     for line in _mutmut(here, "results", "--all", "true").splitlines():
         key, _, status = line.strip().rpartition(": ")
-        if key and fnmatch.fnmatch(key, target.only):
+        if key and any(fnmatch.fnmatch(key, glob) for glob in target.only):
             statuses[key] = status
     counts = Counter(statuses.values())
     killed = sum(counts[s] for s in KILLED)
@@ -137,7 +149,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.list:
         for name, t in TARGETS.items():
-            print(f"{name:16} {t.module} [{t.only}] <- {' '.join(t.tests)}")
+            print(f"{name:16} {t.module} {list(t.only)} <- {' '.join(t.tests)}")
         return
     unknown = [t for t in args.targets if t not in TARGETS]
     if unknown:

@@ -7,6 +7,7 @@ F / 30 N; the paper's thresholds are th1 = 8 cm, th2 = 1 cm, h = 3 cm, 15 N and 
 from __future__ import annotations
 
 import re
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -28,6 +29,9 @@ def test_the_encodable_box_maps_onto_the_unit_cube_and_batches_broadcast() -> No
     out = encode(np.array([low, high]))
     np.testing.assert_allclose(out, [[0.0] * 12, [1.0] * 12], atol=1e-12)
     assert encode([0.0] * 12).dtype == np.float64
+    exact = encode([Fraction(3, 10)] * 12)
+    assert exact.dtype == np.float64
+    assert exact[0] == pytest.approx(1.0)
 
 
 def test_default_thresholds_are_the_papers() -> None:

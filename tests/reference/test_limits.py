@@ -91,3 +91,25 @@ def test_pressure_limits_per_port() -> None:
 def test_pressure_limits_beyond_the_protocol_are_refused(kwargs: dict[str, float]) -> None:
     with pytest.raises(ConfigurationError, match=r"pressure limits must be within 0\.\.12 psig"):
         PressureLimits(**kwargs)
+
+
+def test_the_workspace_boundary_itself_is_inside_even_without_tolerance() -> None:
+    assert CR10.contains((0.0, 0.0, 0.0), tol=0.0)
+    assert CR10.contains((510.0, 510.0, 510.0), tol=0.0)
+    assert CR10.contains((-1e-6, 510.0 + 1e-6, 0.0))
+    assert not CR10.contains((510.0 + 1e-9, 0.0, 0.0), tol=0.0)
+
+
+def test_a_point_with_the_wrong_number_of_axes_is_an_error_not_a_pass() -> None:
+    with pytest.raises(ValueError):
+        CR10.contains((1.0, 2.0))  # type: ignore[arg-type]
+    with pytest.raises(ValueError):
+        CR10.clip((1.0, 2.0, 3.0, 4.0))  # type: ignore[arg-type]
+    with pytest.raises(ValueError):
+        GantryLimits(lower_mm=(0.0, 0.0))  # type: ignore[arg-type]
+
+
+def test_slow_but_positive_limits_are_accepted() -> None:
+    assert GantryLimits(max_feed_mm_s=(0.5, 0.5, 0.5)).max_feed_mm_s == (0.5, 0.5, 0.5)
+    low = PressureLimits(muscle_max_psig=0.5, jaw_max_psig=0.5)
+    assert (low.limit(Port.MUSCLE), low.limit(Port.JAW1)) == (0.5, 0.5)
