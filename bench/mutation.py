@@ -58,6 +58,14 @@ TARGETS = {
         "controllers/sns.py",
         ("tests/controllers/test_sns.py", "tests/reference/test_sns_toolbox.py"),
     ),
+    "runtime": Target(
+        "controllers/runtime.py",
+        (
+            "tests/controllers/test_grasper.py::test_compiled_step_matches_layer_by_layer_reference",
+            "tests/controllers/test_grasper.py::test_batched_controllers_match_single",
+            "tests/reference/test_phase_table.py::test_the_shipped_network_follows_the_phase_table",
+        ),
+    ),
     "gantry_limits": Target(
         "devices/marlin/settings.py",
         ("tests/reference/test_limits.py",),
