@@ -78,12 +78,12 @@ TARGETS = {
     ),
     "gantry_checks": Target(
         "devices/marlin/driver.py",
-        ("tests/devices/test_gantry.py",),
+        ("tests/devices/test_gantry.py", "tests/devices/test_limit_checks.py"),
         _method_glob("devices.marlin.driver", "MarlinGantry", "move", "feed_limit"),
     ),
     "regulator_checks": Target(
         "devices/regulator/driver.py",
-        ("tests/devices/test_regulator.py",),
+        ("tests/devices/test_regulator.py", "tests/devices/test_limit_checks.py"),
         _method_glob(
             "devices.regulator.driver", "PneumaticRegulator", "send", "set_muscle_contraction"
         ),
