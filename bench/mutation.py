@@ -64,6 +64,7 @@ TARGETS = {
             "tests/controllers/test_grasper.py::test_compiled_step_matches_layer_by_layer_reference",
             "tests/controllers/test_grasper.py::test_batched_controllers_match_single",
             "tests/reference/test_phase_table.py::test_the_shipped_network_follows_the_phase_table",
+            "tests/reference/test_compiled_network.py",
         ),
     ),
     "gantry_limits": Target(
