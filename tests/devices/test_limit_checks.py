@@ -49,6 +49,7 @@ def test_the_feed_limit_follows_the_slowest_axis_of_the_move() -> None:
     assert gantry.feed_limit((100.0, 100.0, 103.0)) == pytest.approx(5.0)
     assert gantry.feed_limit((103.0, 100.0, 104.0)) == pytest.approx(5.0 * 5.0 / 4.0)
     assert gantry.feed_limit((200.0, 100.0, 100.0), 50.0) == 50.0
+    assert gantry.feed_limit((100.0, 100.0, 100.0)) == 5.0, "no move: the slowest axis"
     two_axes = MarlinGantry("/dev/null", limits=GantryLimits(max_feed_mm_s=(300.0, 300.0)))  # type: ignore[arg-type]
     two_axes.target_mm = (0.0, 0.0, 0.0)
     with pytest.raises(ValueError):
@@ -71,6 +72,9 @@ async def test_refused_set_points_name_the_port_the_value_and_the_limit(
     message = "JAW2 set-point 3.0 psig is outside 0..2.5 psig; nothing was sent"
     with pytest.raises(SafetyLimitExceeded, match=re.escape(message)):
         await regulator.set_pressure(Port.JAW2, 3.0)
+    muscle = "MUSCLE set-point 13.0 psig is outside 0..12.0 psig"
+    with pytest.raises(SafetyLimitExceeded, match=re.escape(muscle)):
+        await regulator.set_pressure(Port.MUSCLE, 13.0)
     with pytest.raises(SafetyLimitExceeded, match="radial contraction nan mm is not finite"):
         await regulator.set_muscle_contraction(math.nan)
     assert len(hardware.regulator.executed) == before
