@@ -79,7 +79,7 @@ TARGETS = {
     ),
     "gantry_checks": Target(
         "devices/marlin/driver.py",
-        ("tests/devices/test_gantry.py", "tests/devices/test_limit_checks.py"),
+        ("tests/devices/test_limit_checks.py",),
         _method_glob("devices.marlin.driver", "MarlinGantry", "move", "feed_limit"),
     ),
     "regulator_checks": Target(

@@ -2,8 +2,9 @@
 
 The shipped weights saturate most neurons (steep logic), which would hide a wrong
 denominator or activation range in the compiler; here every layer's parameters are
-randomised inside the shipped synapse masks, with activation ranges off zero, so the
-activities sit inside their linear ranges. The motor layer's lag is checked on the
+randomised inside the shipped synapse masks (sensor readings included, as conductance
+inputs), with activation ranges off zero, so the activities sit inside their linear
+ranges. The motor layer's lag is checked on the
 shipped network: one step moves each command by dt / (tau + dt) of its remaining way.
 """
 
@@ -24,11 +25,12 @@ from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
 def _randomised(layer: Layer, rng: np.random.Generator) -> Layer:
     n, m = layer.W.shape
     e_lo = rng.uniform(-1.0, -0.2, n)
+    synapse = (layer.W != 0) | (layer.V != 0)
     return replace(
         layer,
         b=rng.uniform(-0.5, 1.0, n),
-        W=rng.uniform(-1.0, 1.5, (n, m)) * ((layer.W != 0) | (layer.V != 0)),
-        V=rng.uniform(0.2, 2.0, (n, m)) * (layer.V != 0),
+        W=rng.uniform(-1.0, 1.5, (n, m)) * synapse,
+        V=rng.uniform(0.2, 2.0, (n, m)) * synapse,
         E_lo=e_lo,
         E_hi=e_lo + rng.uniform(1.0, 3.0, n),
     )
