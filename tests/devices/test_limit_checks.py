@@ -28,6 +28,10 @@ async def test_refused_moves_name_the_problem_and_send_nothing(
         await gantry.move(math.nan, 1.0, 2.0)
     with pytest.raises(SafetyLimitExceeded, match=re.escape("feedrate 0.0 mm/s must be positive")):
         await gantry.move(10.0, 10.0, 10.0, feed_mm_s=0.0)
+    outside = "move target (600.0, 0.0, 0.0) mm is outside the workspace"
+    outside += " (0.0, 0.0, 0.0)..(510.0, 510.0, 510.0) mm; nothing was sent"
+    with pytest.raises(SafetyLimitExceeded, match=re.escape(outside)):
+        await gantry.move(600.0, 0.0, 0.0)
     assert len(hardware.gantry.executed) == sent
 
 
@@ -37,6 +41,7 @@ async def test_a_requested_feedrate_and_the_rounded_target_go_out(gantry: Marlin
     assert (move.x, move.y, move.z) == (10.4, 20.0, 0.0)
     assert move.feed_mm_min == 600.0
     assert move.command == "G1 X10.400 Y20.000 Z0.000 F600.0"
+    assert gantry.target_mm == (10.4, 20.0, 0.0), "the next move's feed starts from here"
     slow = await gantry.move(10.4, 20.5, 0.0, feed_mm_s=0.5)
     assert slow.feed_mm_min == 30.0
 
@@ -50,6 +55,9 @@ def test_the_feed_limit_follows_the_slowest_axis_of_the_move() -> None:
     assert gantry.feed_limit((103.0, 100.0, 104.0)) == pytest.approx(5.0 * 5.0 / 4.0)
     assert gantry.feed_limit((200.0, 100.0, 100.0), 50.0) == 50.0
     assert gantry.feed_limit((100.0, 100.0, 100.0)) == 5.0, "no move: the slowest axis"
+    assert gantry.feed_limit((100.5, 100.0, 100.0)) == pytest.approx(300.0), "half a mm in X"
+    gantry.target_mm = (0.0, 0.0, 0.0)
+    assert gantry.feed_limit((1e-9, 0.0, 0.0)) == 5.0, "a nanometre is no move"
     two_axes = MarlinGantry("/dev/null", limits=GantryLimits(max_feed_mm_s=(300.0, 300.0)))  # type: ignore[arg-type]
     two_axes.target_mm = (0.0, 0.0, 0.0)
     with pytest.raises(ValueError):
