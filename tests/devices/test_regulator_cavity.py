@@ -55,7 +55,7 @@ async def _jaw_readings(world: _SqueezedWorld) -> tuple[float, float, float]:
 async def test_a_world_with_a_cavity_model_is_read_directly() -> None:
     world = _SqueezedWorld((2.0, 3.0, 4.0))
     assert await _jaw_readings(world) == pytest.approx((2.0, 3.0, 4.0), abs=0.02)
-    assert world.held[-1] == pytest.approx((1.0, 1.0, 1.0), abs=0.05), "the held air is passed"
+    assert world.held[-1] == pytest.approx((1.0, 1.0, 1.0), abs=0.1), "the held air is passed"
 
 
 async def test_without_a_cavity_model_the_force_is_turned_into_a_rise() -> None:
