@@ -59,5 +59,7 @@ async def test_a_world_with_a_cavity_model_is_read_directly() -> None:
 
 
 async def test_without_a_cavity_model_the_force_is_turned_into_a_rise() -> None:
-    readings = await _jaw_readings(_SqueezedWorld(None))
-    assert readings == pytest.approx((11.0, 11.0, 11.0), abs=0.1)  # 1 psig + 50 N / 5 N/psi
+    world = _SqueezedWorld(None)
+    readings = await _jaw_readings(world)
+    rise = [p - held for p, held in zip(readings, world.held[-1], strict=True)]
+    assert rise == pytest.approx([10.0, 10.0, 10.0], abs=0.02)  # 50 N / 5 N/psi
