@@ -42,19 +42,17 @@ def test_compiled_step_is_the_layer_equations_for_random_parameters(seed: int) -
     shipped, _ = load_layers(DEFAULT_WEIGHTS)
     layers = [_randomised(layer, rng) for layer in shipped[:-1]] + [shipped[-1]]
     ctl = GrasperController(layers, "randomised", {})
+    low, high = [-0.25, -0.25, -0.5] * 3 + [0.0] * 3, [0.25, 0.25, 0.0] * 3 + [30.0] * 3
+    readings = rng.uniform(low, high, (9, 12))
+    ref = run_layers(layers[:-1], readings, command_states(np.arange(9)))
     inside = 0
-    for phase in range(1, 10):
-        readings = np.concatenate(
-            [rng.uniform([-0.25, -0.25, -0.5] * 3, [0.25, 0.25, 0.0] * 3), rng.uniform(0, 30, 3)]
-        )
-        ctl.reset(phase)
-        ctl.step(readings)
-        ref = run_layers(layers[:-1], readings[None, :], command_states(np.array([phase - 1])))
-        acts = ctl.activities
-        for name, value in ref.items():
-            if name in acts:
-                assert acts[name] == pytest.approx(float(value[0]), abs=1e-9), name
-                inside += 0.0 < acts[name] < 1.0
+    for row, phase_readings in enumerate(readings):
+        ctl.reset(row + 1)
+        ctl.step(phase_readings)
+        got = ctl.activities
+        expected = {name: float(ref[name][row]) for name in ref if name in got}
+        assert {name: got[name] for name in expected} == pytest.approx(expected, abs=1e-9)
+        inside += sum(0.0 < value < 1.0 for value in expected.values())
     assert inside > 100, "most activities lie inside their linear range"
 
 
