@@ -10,7 +10,7 @@ NPM ?= npm
 # The dashboard's browser libraries (uPlot), installed from the committed lock file.
 NODE_STAMP := node_modules/.package-lock.json
 
-.PHONY: serve test lint typecheck pytest bench clean system-deps
+.PHONY: serve test lint typecheck pytest bench mutation clean system-deps
 
 $(BIN)/grasper: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,10 @@ test: lint typecheck pytest
 
 bench: $(BIN)/grasper $(NODE_STAMP)
 	$(BIN)/python -m bench
+
+# Mutation scores per module (mutmut, in a scratch copy; minutes, not part of `make test`).
+mutation: $(BIN)/grasper
+	$(BIN)/python -m bench.mutation $(TARGETS)
 
 clean:
 	rm -rf $(VENV) node_modules .mypy_cache .ruff_cache .pytest_cache

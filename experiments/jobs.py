@@ -20,6 +20,7 @@ from sim.sweep import NO_HARM, Harm, SweepRanges, random_task, run_seed_episode
 
 if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
+    from sim.rig import ForceSensing
 
 _STOP: StopFlag | None = None
 PARENT_CHECK_S = 1.0
@@ -35,6 +36,7 @@ class EpisodeJob:
     attempt: int = 1
     grasp_mode: GraspMode | None = None
     harm: Harm = NO_HARM
+    force_sensing: ForceSensing = "contact"
 
     def retry(self) -> EpisodeJob:
         return replace(self, attempt=self.attempt + 1)
@@ -46,9 +48,11 @@ def jobs_for(
     *,
     grasp_mode: GraspMode | None = None,
     harm: Harm = NO_HARM,
+    force_sensing: ForceSensing = "contact",
 ) -> list[EpisodeJob]:
     """The jobs of ``config``'s episodes, without the indices in ``skip`` (already stored),
-    in ``grasp_mode`` on objects made fragile or deformable by ``harm``."""
+    in ``grasp_mode`` on objects made fragile or deformable by ``harm``, the controller
+    reading the jaw forces ``force_sensing`` gives."""
     return [
         EpisodeJob(
             i,
@@ -58,6 +62,7 @@ def jobs_for(
             config.max_time_s,
             grasp_mode=grasp_mode,
             harm=harm,
+            force_sensing=force_sensing,
         )
         for i, seed in enumerate(config.seeds())
         if i not in skip
@@ -87,6 +92,7 @@ def run_job(job: EpisodeJob) -> dict[str, Any]:
         stop=_STOP,
         grasp_mode=job.grasp_mode,
         harm=job.harm,
+        force_sensing=job.force_sensing,
     )
     record["index"] = job.index
     record["attempts"] = job.attempt

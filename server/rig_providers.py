@@ -24,7 +24,7 @@ from devices.rig import Rig, RigDescription
 from devices.virtual_hardware import VirtualHardware
 from server.calibration_store import CalibrationSource, CalibrationStore, paper_calibrations
 from server.settings import ServerSettings
-from sim.rig import SimRig
+from sim.rig import ForceSensing, SimRig
 from sim.task import TaskSpec
 from sim.virtual_world import SimWorld
 
@@ -49,8 +49,8 @@ class RigProvider(Protocol):
     async def open(self) -> None:
         """Open a persistent rig at start-up (no-op for per-trial rigs)."""
 
-    async def acquire(self, task: TaskSpec) -> Rig:
-        """A connected rig ready for a trial of ``task``."""
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
+        """A connected rig ready for a trial of ``task`` (``force_sensing``: simulated rigs)."""
 
     async def release(self, rig: Rig, *, clean: bool) -> None:
         """After a trial (``clean``: it ended normally): close it unless it is persistent."""
@@ -100,9 +100,9 @@ class SimProvider(_PerTrialProvider):
         super().__init__(SimRig(TaskSpec()).description)
         self._calibrations = calibrations
 
-    async def acquire(self, task: TaskSpec) -> Rig:
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
         active = self._calibrations()
-        rig = SimRig(task, jaw=active.jaw, muscle=active.muscle)
+        rig = SimRig(task, jaw=active.jaw, muscle=active.muscle, force_sensing=force_sensing)
         await rig.connect()
         self._current = rig
         return rig
@@ -144,7 +144,7 @@ class VirtualProvider(_PerTrialProvider):
         self._hardware: VirtualHardware | None = None
         self._world: SimWorld | None = None
 
-    async def acquire(self, task: TaskSpec) -> Rig:
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
         muscle = self._calibrations().muscle
         settings = replace(self.settings, calibration=muscle)
         self._world = SimWorld(task, self.settings.frame, muscle=muscle)
@@ -219,7 +219,7 @@ class HardwareProvider:
         await self.rig.connect()
         self._needs_reconnect = False
 
-    async def acquire(self, task: TaskSpec) -> Rig:
+    async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
         if self._needs_reconnect or not self.rig.connected:
             await self.rig.connect()
             self._needs_reconnect = False

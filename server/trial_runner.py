@@ -41,7 +41,7 @@ from server.viewer import GantryViewer
 from sim.episode import EpisodeController, EpisodeResult, StepRecord, run_episode
 from sim.errors import InvalidPosition, TaskError
 from sim.objects import PRESETS, ObjectSpec, preset
-from sim.rig import SimRig
+from sim.rig import ForceSensing, SimRig
 from sim.task import TaskSpec, default_start
 
 log = logging.getLogger(__name__)
@@ -100,6 +100,10 @@ def prepare_trial(
 ) -> TrialJob:
     if request.rig != "sim" and not request.realtime:
         raise InvalidTrial("realtime", f"the {request.rig} rig always runs in real time")
+    if request.rig != "sim" and request.options.force_sensing == "contact":
+        raise InvalidTrial(
+            "options.force_sensing", f"the {request.rig} rig reads the pressure proxy only"
+        )
     task = build_task(request, description.workspace)
     paced = request.realtime or description.realtime
     config = {
@@ -113,7 +117,8 @@ def prepare_trial(
         ).to_dict(),
         "software_version": services.software_version,
     }
-    return TrialJob(task, config, paced, description.control_period_s, services)
+    sensing = request.options.force_sensing or "contact"
+    return TrialJob(task, config, paced, description.control_period_s, services, sensing)
 
 
 @dataclass
@@ -193,6 +198,7 @@ class TrialJob:
     paced: bool
     period_s: float
     services: TrialServices
+    force_sensing: ForceSensing = "contact"
 
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
         from controllers import PHASE_NAMES, ControllerError, GrasperController
@@ -205,7 +211,7 @@ class TrialJob:
         result: EpisodeResult | None = None
         try:
             controller = GrasperController.load(grasp_mode=GraspMode(**self.config["grasp_mode"]))
-            rig = await provider.acquire(self.task)
+            rig = await provider.acquire(self.task, force_sensing=self.force_sensing)
             rig.start_clock()  # the trial's clock and time limit count from its own start
             names = list(controller.activities)
             config = {

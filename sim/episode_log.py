@@ -11,6 +11,9 @@ newtons, ``_psig`` gauge psi, ``_mm`` millimetres, ``_s`` seconds):
 - ``p_jaw1_psig .. p_jaw3_psig, p_muscle_psig``, ``contraction_mm`` (measured radial
   contraction), ``obj_x_m .. obj_z_m`` (true object centre; empty when the rig does not
   know it);
+- ``fc1_n .. fc3_n`` (simulated contact force) and ``fp1_n .. fp3_n`` (the hardware's
+  pressure proxy), whichever the rig reports beside the force the controller read (the
+  server's trial log stores neither: empty in ``steps.csv``);
 - ``wall_s`` (wall-clock seconds since the trial started) and ``overrun`` (1 when a paced
   step started late): the server records them; ``grasper sim --log`` leaves them empty so
   that the same task and seed give a byte-identical file;
@@ -36,10 +39,12 @@ MOTOR_COLUMNS = ("x_c_m", "y_c_m", "z_c_m", "jaw_c_mm")
 SENT_COLUMNS = ("sent_x_m", "sent_y_m", "sent_z_m", "sent_jaw_mm")
 JAW_PRESSURE_COLUMNS = ("p_jaw1_psig", "p_jaw2_psig", "p_jaw3_psig")
 OBJECT_COLUMNS = ("obj_x_m", "obj_y_m", "obj_z_m")
+SENSING_COLUMNS = ("fc1_n", "fc2_n", "fc3_n", "fp1_n", "fp2_n", "fp3_n")
+"""Contact force and pressure proxy per jaw; optional in a row's values (empty if absent)."""
 FIXED_COLUMNS: tuple[str, ...] = (
     "step", "t_s", "phase", "phase_roman", "phase_name", *INPUT_COLUMNS, *MOTOR_COLUMNS,
     *SENT_COLUMNS, *JAW_PRESSURE_COLUMNS, "p_muscle_psig", "contraction_mm",
-    *OBJECT_COLUMNS, "wall_s", "overrun",
+    *OBJECT_COLUMNS, *SENSING_COLUMNS, "wall_s", "overrun",
 )  # fmt: skip
 DERIVED_COLUMNS = ("phase_roman", "phase_name")
 """Columns computed from ``phase``: not part of a row's values."""
@@ -67,7 +72,8 @@ def format_row(values: Mapping[str, object], activities: Sequence[float]) -> lis
         raise TypeError(f"phase must be an int, got {phase!r}")
     return [
         _text(values["step"]), _text(values["t_s"]), phase, roman(phase), phase_name(phase),
-        *(_text(values[c]) for c in _MEASURED), *(repr(float(a)) for a in activities),
+        *(_text(values.get(c) if c in SENSING_COLUMNS else values[c]) for c in _MEASURED),
+        *(repr(float(a)) for a in activities),
     ]  # fmt: skip
 
 
@@ -75,10 +81,12 @@ def record_values(index: int, step: StepRecord) -> dict[str, object]:
     """A ``StepRecord`` keyed by ``VALUE_COLUMNS`` (no wall time or overrun: unpaced)."""
     s = step.sent
     obj = step.object_position or (None, None, None)
+    contact = step.contact_forces or (None, None, None)
+    proxy = step.proxy_forces or (None, None, None)
     values: list[object] = [
         index, step.t, step.phase, *step.inputs, *step.motor,
         s.x, s.y, s.z, s.radial_contraction_mm, *step.jaw_pressures, step.muscle_pressure,
-        step.radial_contraction_mm, *obj, None, None,
+        step.radial_contraction_mm, *obj, *contact, *proxy, None, None,
     ]  # fmt: skip
     return dict(zip(VALUE_COLUMNS, values, strict=True))
 

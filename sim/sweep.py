@@ -31,6 +31,7 @@ from sim.task import TaskSpec
 
 if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
+    from sim.rig import ForceSensing
 
 BED_HALF_M = 0.255
 START_RISE_M = 0.01
@@ -152,9 +153,10 @@ def run_seed_episode(
     stop: StopFlag | None = None,
     grasp_mode: GraspMode | None = None,
     harm: Harm = NO_HARM,
+    force_sensing: ForceSensing = "contact",
 ) -> dict[str, Any]:
     """One episode of ``random_task(seed)`` with the shipped controller in ``grasp_mode``
-    (default ``original``), as a record.
+    (default ``original``), reading the jaw forces ``force_sensing`` gives, as a record.
 
     The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
     ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
@@ -174,7 +176,7 @@ def run_seed_episode(
     peaks = _PeakForces()
 
     async def episode() -> dict[str, Any]:
-        rig = SimRig(task)
+        rig = SimRig(task, force_sensing=force_sensing)
         try:
             result = await run_episode(rig, controller, task, max_time_s=max_time_s,
                                        keep_steps=False, on_step=peaks, stop=stop)  # fmt: skip
