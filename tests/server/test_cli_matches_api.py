@@ -2,7 +2,8 @@
 
 Same default start (``sim.task.default_start``), the same start when one is given, the
 same steps, and one CSV layout: the CLI's ``--log`` and the server's ``steps.csv`` share
-their header exactly and every column but the server-only wall time and overrun.
+their header exactly and every column but the server-only wall time and overrun and the
+CLI-only contact and proxy forces.
 """
 
 from __future__ import annotations
@@ -18,12 +19,15 @@ from typing import Any
 import pytest
 
 from harness.server_process import ServerProcess, follow
+from sim.episode_log import SENSING_COLUMNS
 from sim.task import default_start
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 OBJECT = (0.05, -0.04, -0.315)
 SERVER_ONLY = ("wall_s", "overrun")
+CLI_ONLY = SENSING_COLUMNS
+"""The contact and proxy forces beside the controller's input: the trial log stores neither."""
 
 
 def _cli(log: Path, *args: str) -> dict[str, Any]:
@@ -73,7 +77,9 @@ def test_cli_and_api_give_the_same_run_and_the_same_csv(
     assert len(cli_rows) == len(api_rows) == summary["steps"]
     for cli_row, api_row in zip(cli_rows, api_rows, strict=True):
         assert all(cli_row[k] == "" for k in SERVER_ONLY)
-        for key in SERVER_ONLY:
+        assert all(api_row[k] == "" for k in CLI_ONLY)
+        assert all(cli_row[k] != "" for k in CLI_ONLY[:3])  # the sim knows its contact force
+        for key in (*SERVER_ONLY, *CLI_ONLY):
             del cli_row[key], api_row[key]
         assert cli_row == api_row
     assert [(p["phase"], p["name"]) for p in summary["phases"]] == [

@@ -13,7 +13,7 @@ from controllers import PHASE_NAMES
 from server.step_writer import StepWriter
 from server.steps import LOG_COLUMN, STEP_COLUMNS, StepRow, csv_fields, csv_header
 from server.trial_store import TrialStore
-from sim.episode_log import FIXED_COLUMNS, VALUE_COLUMNS
+from sim.episode_log import FIXED_COLUMNS, SENSING_COLUMNS, VALUE_COLUMNS
 from sim.phases import ROMAN
 
 
@@ -104,7 +104,9 @@ def test_steps_round_trip_and_csv_matches_json(store: TrialStore) -> None:
 def test_every_stored_column_has_one_log_column() -> None:
     stored = [c for c in STEP_COLUMNS if c != "activities"]
     assert list(LOG_COLUMN) == stored
-    assert sorted(LOG_COLUMN.values()) == sorted(VALUE_COLUMNS)
+    # Every value column is stored but the contact and proxy forces (empty in steps.csv).
+    unstored = [c for c in VALUE_COLUMNS if c not in SENSING_COLUMNS]
+    assert sorted(LOG_COLUMN.values()) == sorted(unstored)
     assert csv_header(["n0"]) == [*FIXED_COLUMNS, "a.n0"]
 
 
