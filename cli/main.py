@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from cli import devices
+from cli import controllers, devices
 from cli.serve import serve
 from cli.sim import sim
 from cli.train import train
@@ -24,3 +24,4 @@ app.command()(serve)
 app.command()(sim)
 app.command()(train)
 devices.register(app)
+controllers.register(app)

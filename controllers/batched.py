@@ -24,7 +24,8 @@ from controllers.grasper import check_readings
 from controllers.grasper_design import DT_S, phase_of
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
-from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
+from controllers.versions import resolve
+from controllers.weights_io import load_layers
 
 _DTYPE = np.float32
 
@@ -65,8 +66,9 @@ class BatchedGrasperController:
         self.reset()
 
     @classmethod
-    def load(cls, batch: int, path: str | Path | None = None) -> BatchedGrasperController:
-        layers, digest = load_layers(Path(path) if path is not None else DEFAULT_WEIGHTS)
+    def load(cls, batch: int, version: str | Path | None = None) -> BatchedGrasperController:
+        """``batch`` controllers of a version name or weights file (default: the default)."""
+        layers, digest = load_layers(resolve(version))
         return cls(layers, batch, digest)
 
     def reset(self, which: ArrayLike | None = None) -> None:

@@ -109,3 +109,26 @@ def evaluate(
         "motor_p99_error_mm": float(np.percentile(pos_err, 99)),
         "jaw_max_error_mm": float(np.abs(cmd[same, 3] - ref_cmd[same, 3]).max()),
     }
+
+
+SPECIFICATION = {
+    "phase_accuracy": (">=", 0.999),
+    "motor_max_error_mm": ("<=", 1.0),
+    "jaw_max_error_mm": ("<=", 0.2),
+    "detector_switching_error_mm": ("<=", 1.0),
+    "force_switching_error_n": ("<=", 0.2),
+}
+"""What an assembled network must reach on held-out situations (``evaluate``'s keys):
+phase accuracy, steady motor and jaw command errors, and how far from its threshold a
+detector may switch (distance in mm, force in N)."""
+
+
+def specification_failures(figures: dict[str, float]) -> list[str]:
+    """The specification lines ``figures`` miss, as readable sentences (empty: it passes)."""
+    failures = []
+    for key, (op, limit) in SPECIFICATION.items():
+        value = figures.get(key)
+        ok = value is not None and (value >= limit if op == ">=" else value <= limit)
+        if not ok:
+            failures.append(f"{key} is {value} (must be {op} {limit})")
+    return failures

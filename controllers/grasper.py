@@ -1,6 +1,6 @@
 """``GrasperController``: the trained SNS of docs/controller.md behind a small control API.
 
-    ctl = GrasperController.load()          # shipped weights (or a path)
+    ctl = GrasperController.load()          # shipped default (or a version name, a path)
     ctl.reset()                             # phase I
     cmd = ctl.step([x_g, y_g, z_g, x_o, y_o, z_o, x_t, y_t, z_t, F1, F2, F3])
     cmd.x_c, cmd.y_c, cmd.z_c, cmd.jaw_c    # metres, metres, metres, mm of contraction
@@ -36,7 +36,8 @@ from controllers.errors import ObservationError, ParameterError
 from controllers.grasper_design import COMMANDS, DT_S
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
-from controllers.weights_io import DEFAULT_WEIGHTS, load_layers, read_metadata
+from controllers.versions import resolve
+from controllers.weights_io import load_layers, read_metadata
 
 PHASE_NAMES = COMMANDS
 """Phase k (1..9) is PHASE_NAMES[k - 1], the name of its command neuron; 9 = done."""
@@ -168,10 +169,12 @@ class GrasperController:
         self.reset()
 
     @classmethod
-    def load(cls, path: str | Path | None = None) -> GrasperController:
-        """Load trained weights (default: the weights shipped in controllers/weights/)."""
-        weights = Path(path) if path is not None else DEFAULT_WEIGHTS
-        layers, digest = load_layers(weights)
+    def load(cls, version: str | Path | None = None, strict: bool = True) -> GrasperController:
+        """Load a controller version by name (``grasper controllers list``) or a weights
+        file; default: the shipped default set. ``strict=False`` accepts a set that fails
+        its specification check (for inspecting a failed training run)."""
+        weights = resolve(version)
+        layers, digest = load_layers(weights, strict)
         return cls(layers, digest, read_metadata(weights))
 
     def reset(self, phase: int = 1) -> None:

@@ -38,30 +38,77 @@ from controllers.layer_targets import (
 FloatArray = NDArray[np.float64]
 
 
-def sample_readings(n: int, rng: np.random.Generator, th: Thresholds) -> FloatArray:
-    """Raw readings (n, 12): positions in metres, forces in newtons."""
+EDGE_M = 0.002
+"""Half-width of the band about a distance threshold that training samples densely."""
+EDGE_N = 0.3
+"""Half-width of the band about a force threshold that training samples densely."""
+
+
+def _corners(n: int, rng: np.random.Generator, lower: FloatArray, upper: FloatArray) -> FloatArray:
+    """Points (n, 3) at the corners of a box, up to 5 % of its size inside them."""
+    inset = rng.uniform(0.0, 0.05, (n, 3)) * (upper - lower)
+    return np.where(rng.random((n, 3)) < 0.5, lower + inset, upper - inset)
+
+
+def sample_readings(
+    n: int,
+    rng: np.random.Generator,
+    th: Thresholds,
+    edge: float = 0.0,
+    near: float = 0.7,
+    corners: float = 0.0,
+) -> FloatArray:
+    """Raw readings (n, 12): positions in metres, forces in newtons.
+
+    ``edge`` is the fraction of the near-reference and near-threshold samples drawn within
+    ``EDGE_M`` (``EDGE_N``) of a threshold: training uses it so that every threshold is
+    learned from many examples beside it; the held-out figures use 0. ``near`` is the
+    fraction of grasper positions drawn near a reference point (the rest anywhere): the
+    layers without thresholds (gate, motor) train with 0, where the grasper and object
+    positions are independent and their difference is learned fastest. ``corners`` is the
+    fraction of situations with grasper, object and target all at corners (of the encodable
+    box for the grasper, of the workspace for object and target), the
+    largest displacements, where a relay's off state is hardest to keep.
+    """
     obj = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     tar = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     hover = np.array([0.0, 0.0, th.hover_m])
     refs = np.stack([obj, tar, obj + hover, tar + hover], axis=1)
     ref = refs[np.arange(n), rng.integers(0, 4, n)]
     # Near a reference point: Chebyshev distance uniform on [0, 2 th] for th1 or th2.
-    dist = rng.uniform(0.0, 2.0, n) * np.where(rng.random(n) < 0.5, th.th1_m, th.th2_m)
+    level = np.where(rng.random(n) < 0.5, th.th1_m, th.th2_m)
+    dist = np.where(
+        rng.random(n) < edge,
+        level + rng.uniform(-EDGE_M, EDGE_M, n),
+        rng.uniform(0.0, 2.0, n) * level,
+    )
     offset = rng.uniform(-1.0, 1.0, (n, 3)) * dist[:, None]
     axis = rng.integers(0, 3, n)
     offset[np.arange(n), axis] = dist * rng.choice([-1.0, 1.0], n)
-    near = ref + offset
+    close = ref + offset
     anywhere = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
-    grasper = np.where(rng.random((n, 1)) < 0.3, anywhere, near)
+    grasper = np.where(rng.random((n, 1)) < near, close, anywhere)
     grasper = np.clip(grasper, ENCODABLE_LOWER, ENCODABLE_UPPER)
+    extreme = rng.random((n, 1)) < corners
+    # The grasper may stand anywhere in the encodable box, the object and target on the bed.
+    grasper = np.where(extreme, _corners(n, rng, ENCODABLE_LOWER, ENCODABLE_UPPER), grasper)
+    obj, tar = (
+        np.where(extreme, _corners(n, rng, WORKSPACE_LOWER, WORKSPACE_UPPER), p) for p in (obj, tar)
+    )
     mode = rng.integers(0, 3, (n, 1))
+    light = rng.uniform(0.0, 0.4 * th.release_n, (n, 3))
+    # Near the release threshold: three shares of a total within EDGE_N / 3 of it.
+    share = rng.dirichlet(np.ones(3), n)
+    total = th.release_n + rng.uniform(-EDGE_N, EDGE_N, (n, 1)) / 3
+    near_release = np.where(rng.random((n, 1)) < edge, share * total, light)
+    grip_band = np.where(rng.random((n, 1)) < edge, EDGE_N, 1.0)
     forces = np.select(
         [mode == 0, mode == 1],
         [
             rng.uniform(0.0, FORCE_SPAN_N, (n, 3)),
-            th.grip_n + rng.uniform(-1.0, 1.0, (n, 3)),
+            th.grip_n + rng.uniform(-1.0, 1.0, (n, 3)) * grip_band,
         ],
-        rng.uniform(0.0, 0.4 * th.release_n, (n, 3)),
+        near_release,
     )
     return np.concatenate([grasper, obj, tar, np.clip(forces, 0.0, None)], axis=1)
 
@@ -82,9 +129,16 @@ def sample_command_states(n: int, rng: np.random.Generator) -> Columns:
     return command_states(rng.integers(0, COMMAND_STATES, n))
 
 
-def layer_columns(n: int, rng: np.random.Generator, th: Thresholds) -> Columns:
+def layer_columns(
+    n: int,
+    rng: np.random.Generator,
+    th: Thresholds,
+    edge: float = 0.0,
+    near: float = 0.7,
+    corners: float = 0.0,
+) -> Columns:
     """Every layer's specified activities for n sampled situations, by neuron name."""
-    readings = sample_readings(n, rng, th)
+    readings = sample_readings(n, rng, th, edge, near, corners)
     cols: Columns = {name: readings[:, i] for i, name in enumerate(READINGS)}
     prev = sample_command_states(n, rng)
     cols.update(receptor_targets(cols, th))

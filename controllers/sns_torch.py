@@ -3,11 +3,23 @@
 A layer of n neurons receives m inputs (presynaptic activities in [0, 1] through
 conductance synapses, or sensor currents through synapses with zero conductance, V = 0)
 and optionally its own activity of the previous step (recurrent synapses). Masks fix the
-structure: a masked-out synapse stays exactly zero through training, and conductances
-are clamped to V >= 0 after every optimiser step so the parameters stay physical.
+structure: a masked-out synapse stays exactly zero through training.
+
+The trainable parameters are those the paper optimises (tau, the synapses, E_lo, E_hi,
+plus the bias b), parameterised so that every value is physical and every scale is reachable with
+an Adam step size of a few hundredths: conductances as V = exp(rho) (so 0.1 and 1e5 are
+both a few hundred steps away and V > 0 always) with their reversal potentials E
+(W = V E: a synapse's sign and strength train separately), time constants as tau = exp(log_tau) for
+the neurons that have one (an algebraic neuron, tau = 0, stays algebraic), and the
+activation range by its centre and width, E_lo, E_hi = E_mid -/+ exp(log_range) / 2 (so
+E_hi > E_lo always, and narrowing the range sharpens a neuron about its switching point
+rather than about E_lo, which makes a sharp threshold learnable). ``project_``
+clamps the log-parameters into the bounds of ``BOUNDS`` after every optimiser step.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import torch
@@ -15,24 +27,32 @@ from torch import nn
 
 from controllers.sns import SNSNetwork
 
+BOUNDS = {
+    "conductance": (1e-4, 1e6),
+    "tau_s": (1e-3, 1e2),
+    "range": (1e-6, 1e3),
+}
+"""Physical bounds kept during training: synaptic conductance V, tau (s), E_hi - E_lo."""
 
-def _param(value: np.ndarray) -> nn.Parameter:
-    return nn.Parameter(torch.as_tensor(np.asarray(value), dtype=torch.float64).clone())
 
-
-def _buffer(value: np.ndarray) -> torch.Tensor:
+def _t(value: np.ndarray) -> torch.Tensor:
     return torch.as_tensor(np.asarray(value), dtype=torch.float64).clone()
+
+
+def _log(value: np.ndarray, mask: np.ndarray) -> nn.Parameter:
+    """log(value) where ``mask`` (the value must be > 0 there), 0 elsewhere."""
+    safe = np.where(mask, np.maximum(np.asarray(value, dtype=np.float64), 1e-300), 1.0)
+    return nn.Parameter(_t(np.log(safe)))
 
 
 class SNSLayer(nn.Module):
     """Batched semi-implicit SNS update (Eqs. 3-6) over input series of shape (B, T, m)."""
 
-    tau: torch.Tensor
-    E_lo: torch.Tensor
-    E_hi: torch.Tensor
     mask_in: torch.Tensor
     mask_rec: torch.Tensor
     mask_v: torch.Tensor
+    mask_v_rec: torch.Tensor
+    mask_tau: torch.Tensor
 
     def __init__(
         self,
@@ -54,22 +74,31 @@ class SNSLayer(nn.Module):
         n = W_in.shape[0]
         w_rec = np.zeros((n, n)) if W_rec is None else W_rec
         v_rec = np.zeros((n, n)) if V_rec is None else V_rec
+        m_in = (W_in != 0) | (V_in != 0) if mask_in is None else np.asarray(mask_in, bool)
+        m_rec = (w_rec != 0) | (v_rec != 0) if mask_rec is None else np.asarray(mask_rec, bool)
+        # Conductance synapses: those given a conductance (inputs that are sensor currents
+        # have V = 0 however W trains).
+        m_v = (V_in > 0) & m_in if conductance_mask is None else conductance_mask & m_in
+        m_v_rec = (v_rec > 0) & m_rec
         self.dt = float(dt)
-        self.b = _param(b)
-        self.W_in = _param(W_in)
-        self.V_in = _param(V_in)
-        self.W_rec = _param(w_rec)
-        self.V_rec = _param(v_rec)
-        self.register_buffer("tau", _buffer(tau))
-        self.register_buffer("E_lo", _buffer(E_lo))
-        self.register_buffer("E_hi", _buffer(E_hi))
-        default_in = (W_in != 0) | (V_in != 0)
-        default_rec = (w_rec != 0) | (v_rec != 0)
-        self.register_buffer("mask_in", _buffer(default_in if mask_in is None else mask_in))
-        self.register_buffer("mask_rec", _buffer(default_rec if mask_rec is None else mask_rec))
-        # Inputs that are sensor currents have no conductance (V = 0) however W trains.
-        v_mask = self.mask_in.numpy() if conductance_mask is None else conductance_mask
-        self.register_buffer("mask_v", _buffer(v_mask))
+        self.b = nn.Parameter(_t(b))
+        # A conductance synapse trains its reversal potential E (W = V E), a current its
+        # gain W; each synapse uses one of the pair, the other stays zero.
+        self.W_in = nn.Parameter(_t(W_in * m_in))
+        self.W_rec = nn.Parameter(_t(w_rec * m_rec))
+        self.rho_in = _log(V_in, m_v)
+        self.rho_rec = _log(v_rec, m_v_rec)
+        self.log_tau = _log(tau, np.asarray(tau) > 0)
+        self.E_mid = nn.Parameter(_t((np.asarray(E_lo) + np.asarray(E_hi)) / 2))
+        self.log_range = nn.Parameter(_t(np.log(np.asarray(E_hi) - np.asarray(E_lo))))
+        for name, mask in (
+            ("mask_in", m_in),
+            ("mask_rec", m_rec),
+            ("mask_v", m_v),
+            ("mask_v_rec", m_v_rec),
+            ("mask_tau", np.asarray(tau) > 0),
+        ):
+            self.register_buffer(name, _t(mask))
 
     @classmethod
     def from_network(cls, net: SNSNetwork) -> SNSLayer:
@@ -89,13 +118,51 @@ class SNSLayer(nn.Module):
             mask_rec=(net.V != 0) | (net.W != 0),
         )
 
+    @property
+    def weights_in(self) -> torch.Tensor:
+        """W of Eq. 5 for the inputs: gains of currents, V E of conductance synapses."""
+        return self.W_in * self.mask_in
+
+    @property
+    def weights_rec(self) -> torch.Tensor:
+        return self.W_rec * self.mask_rec
+
+    @property
+    def V_in(self) -> torch.Tensor:
+        return torch.exp(self.rho_in) * self.mask_v
+
+    @property
+    def V_rec(self) -> torch.Tensor:
+        return torch.exp(self.rho_rec) * self.mask_v_rec
+
+    @property
+    def tau(self) -> torch.Tensor:
+        return torch.exp(self.log_tau) * self.mask_tau
+
+    @property
+    def E_lo(self) -> torch.Tensor:
+        return self.E_mid - 0.5 * torch.exp(self.log_range)
+
+    @property
+    def E_hi(self) -> torch.Tensor:
+        return self.E_mid + 0.5 * torch.exp(self.log_range)
+
+    def normalised(self, h: torch.Tensor) -> torch.Tensor:
+        """(h - E_lo) / (E_hi - E_lo): the activity before clipping to [0, 1]."""
+        return (h - self.E_mid) * torch.exp(-self.log_range) + 0.5
+
+    def potential(self, activity: torch.Tensor) -> torch.Tensor:
+        """The potential of a given (unclipped) activity: the inverse of ``normalised``."""
+        return self.E_mid + (activity - 0.5) * torch.exp(self.log_range)
+
     def activity(self, h: torch.Tensor) -> torch.Tensor:
-        return torch.clamp((h - self.E_lo) / (self.E_hi - self.E_lo), 0.0, 1.0)
+        return torch.clamp(self.normalised(h), 0.0, 1.0)
 
     def forward(self, x: torch.Tensor, h0: torch.Tensor | None = None) -> torch.Tensor:
         """Potentials (B, T, n) for inputs x (B, T, m), starting from h0 (default: b = rest)."""
-        w_in, v_in = self.W_in * self.mask_in, self.V_in * self.mask_v
-        w_rec, v_rec = self.W_rec * self.mask_rec, self.V_rec * self.mask_rec
+        w_in, v_in = self.weights_in, self.V_in
+        w_rec, v_rec = self.weights_rec, self.V_rec
+        tau = self.tau
         recurrent = bool(self.mask_rec.any())
         num_in = self.b + x @ w_in.T
         den_in = 1.0 + x @ v_in.T
@@ -107,18 +174,32 @@ class SNSLayer(nn.Module):
                 y = self.activity(h)
                 num = num + y @ w_rec.T
                 den = den + y @ v_rec.T
-            h_hat = num / den
-            z = self.dt * den / (self.tau + self.dt * den)
-            h = h + z * (h_hat - h)
+            h = (tau * h + self.dt * num) / (tau + self.dt * den)
             states.append(h)
         return torch.stack(states, dim=1)
 
+    def numpy_parameters(self) -> dict[str, np.ndarray]:
+        """The physical parameters (tau, b, W, V, E_lo, E_hi of the inputs) as numpy arrays."""
+        with torch.no_grad():
+            values = {
+                "tau": self.tau,
+                "b": self.b,
+                "W": self.weights_in,
+                "V": self.V_in,
+                "E_lo": self.E_lo,
+                "E_hi": self.E_hi,
+            }
+            return {k: v.detach().numpy().copy() for k, v in values.items()}
+
     @torch.no_grad()
     def project_(self) -> None:
-        """Keep the structure and physics after an optimiser step: mask, then V >= 0."""
-        for p, mask in ((self.W_in, self.mask_in), (self.V_in, self.mask_v)):
-            p.mul_(mask)
-        for p, mask in ((self.W_rec, self.mask_rec), (self.V_rec, self.mask_rec)):
-            p.mul_(mask)
-        self.V_in.clamp_(min=0.0)
-        self.V_rec.clamp_(min=0.0)
+        """Keep the structure and the physical bounds after an optimiser step."""
+        self.W_in.mul_(self.mask_in)
+        self.W_rec.mul_(self.mask_rec)
+        for p, (lo, hi) in (
+            (self.rho_in, BOUNDS["conductance"]),
+            (self.rho_rec, BOUNDS["conductance"]),
+            (self.log_tau, BOUNDS["tau_s"]),
+            (self.log_range, BOUNDS["range"]),
+        ):
+            p.clamp_(math.log(lo), math.log(hi))

@@ -2,10 +2,14 @@
 
 Each layer is trained alone on randomly sampled constant input series (its inputs are the
 specified outputs of the layers before it, ``controllers.sampling``) against its specified
-outputs (``controllers.layer_targets``), with Adam on the mean squared error. Layers start
-from the hand-derived conductances of ``controllers.grasper_design`` (``init="analytic"``,
-then fine-tuned) or from random conductances inside the same synapse masks
-(``init="random"``). The epoch with the lowest validation loss is kept (epoch 0 = start).
+outputs (``controllers.layer_targets``), with Adam and a cosine-decayed step size. Layers
+start from random conductances inside the synapse masks of the design (``init="random"``,
+the paper's setting) or from the hand-derived conductances of
+``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The epoch with the
+the last epoch is kept (the step size has decayed by then).
+
+What is trained: tau (the motor layer; every other layer is algebraic by specification),
+W, V, b, E_lo and E_hi, in the log parameterisation of ``controllers.sns_torch``.
 
 For an algebraic layer (tau = 0) under a constant, teacher-forced input series every step
 of a window is identical (h_t depends on the inputs only), so its window loss equals one
@@ -13,32 +17,33 @@ step's and the trainer evaluates it once: the same loss and gradient, without 49
 The motor layer (tau > 0) is unrolled over the full window from random initial states
 against the first-order lag the specification asks for.
 
-Binary layers use the MSE between activity and label, measured on the potential past the
-edge of the activation range (a saturated neuron on the wrong side still gets a gradient).
+The loss is the squared error of the activity before clipping, made one-sided past the
+edge of the activation range: a label of 0 asks for a normalised potential <= 0, a label
+of 1 for >= 1, a label inside (0, 1) for exactly that value. A saturated neuron on the
+wrong side therefore still gets a gradient, and one driven past the edge on the right side
+is not pulled back.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from datetime import UTC, datetime
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 import torch
 
 from controllers.encoding import READINGS, Thresholds
-from controllers.evaluation import evaluate
 from controllers.grasper_design import DT_S, analytic_layers
 from controllers.layer_targets import motor_trajectory
 from controllers.network import Layer
 from controllers.sampling import layer_arrays, layer_columns
 from controllers.sns_torch import SNSLayer
-from controllers.weights_io import save_layers
 
 BINARY_LAYERS = ("receptor", "detector", "transition", "command", "inter")
+LAYER_NAMES = (*BINARY_LAYERS, "gate", "motor")
 Init = Literal["analytic", "random"]
 
 
@@ -51,18 +56,18 @@ class TrainingConfig:
     window: int = 50
     batch: int = 200
     epochs: int = 50
-    lr: float = 1e-4
+    lr: float = 0.1
+    """Adam's initial step size; it decays exponentially to ``lr * lr_final``."""
+    lr_final: float = 1e-4
+    hold: float = 0.7
+    """Fraction of the steps at the initial step size before the decay starts."""
+    edge: float = 0.5
+    """Fraction of training samples drawn beside a threshold (``controllers.sampling``)."""
+    corners: float = 0.2
+    """Fraction of the gate and motor layers' samples at workspace corners."""
     seed: int = 0
-    init: Init = "analytic"
-    layers: tuple[str, ...] = (
-        "receptor",
-        "detector",
-        "transition",
-        "command",
-        "inter",
-        "gate",
-        "motor",
-    )
+    init: Init = "random"
+    layers: tuple[str, ...] = LAYER_NAMES
     thresholds: Thresholds = field(default_factory=Thresholds)
     held_out: int = 4000
     """Examples for validation (epoch selection) and as many again for the test figures."""
@@ -78,7 +83,10 @@ class TrainingConfig:
 class LayerReport:
     name: str
     losses: list[float]
-    best_epoch: int
+    """Mean training loss of every epoch."""
+    errors: list[float]
+    """Validation error at the start (index 0) and after every epoch: the fraction of
+    wrong outputs (binary layers) or the RMS steady error in mm (gate, motor)."""
     metrics: dict[str, float]
     seconds: float
 
@@ -86,8 +94,11 @@ class LayerReport:
 ProgressFn = Callable[[str, int, float], None]
 
 
+def _currents(layer: Layer) -> np.ndarray:
+    return np.isin(np.array(layer.inputs), READINGS)[None, :]
+
+
 def to_module(layer: Layer, dt: float) -> SNSLayer:
-    conductance_mask = layer.mask & ~np.isin(np.array(layer.inputs), READINGS)[None, :]
     return SNSLayer(
         tau=layer.tau,
         b=layer.b,
@@ -97,60 +108,114 @@ def to_module(layer: Layer, dt: float) -> SNSLayer:
         E_hi=layer.E_hi,
         dt=dt,
         mask_in=layer.mask,
-        conductance_mask=conductance_mask,
+        conductance_mask=layer.mask & ~_currents(layer),
     )
 
 
 def from_module(module: SNSLayer, like: Layer) -> Layer:
-    out = like.copy()
-    with torch.no_grad():
-        out.W = (module.W_in * module.mask_in).numpy().copy()
-        out.V = (module.V_in * module.mask_v).numpy().copy()
-        out.b = module.b.numpy().copy()
-    return out
+    p = module.numpy_parameters()
+    return Layer(
+        like.name,
+        like.neurons,
+        like.inputs,
+        tau=p["tau"],
+        b=p["b"],
+        W=p["W"],
+        V=p["V"],
+        E_lo=p["E_lo"],
+        E_hi=p["E_hi"],
+        mask=like.mask.copy(),
+    )
 
 
 def randomise(layer: Layer, rng: np.random.Generator) -> Layer:
-    """Random conductances and reversal potentials inside the layer's masks."""
-    out = layer.copy()
+    """Random parameters inside the layer's masks: conductances log-uniform on 0.3..3,
+    reversal potentials and current gains normal, activation ranges log-uniform on 0.3..3
+    and, for neurons with a time constant, tau log-uniform on 0.05..2 s."""
     m = layer.mask
-    current = np.isin(np.array(layer.inputs), READINGS)[None, :]
-    g = rng.uniform(0.5, 1.5, m.shape) * m * ~current
-    e = rng.normal(0.0, 3.0, m.shape)
-    out.V = g
-    out.W = np.where(current, rng.normal(0.0, 1.0, m.shape) * m, g * e)
-    out.b = rng.normal(0.0, 1.0, layer.n)
-    return out
+    conductance = m & ~_currents(layer)
+    g = np.exp(rng.uniform(np.log(0.3), np.log(3.0), m.shape)) * conductance
+    w = np.where(conductance, g * rng.normal(0.0, 3.0, m.shape), rng.normal(0.0, 1.0, m.shape))
+    e_lo = rng.normal(0.0, 0.3, layer.n)
+    span = np.exp(rng.uniform(np.log(0.3), np.log(3.0), layer.n))
+    tau = np.where(layer.tau > 0, np.exp(rng.uniform(np.log(0.05), np.log(2.0), layer.n)), 0.0)
+    return Layer(
+        layer.name,
+        layer.neurons,
+        layer.inputs,
+        tau=tau,
+        b=rng.normal(0.0, 1.0, layer.n),
+        W=w * m,
+        V=g,
+        E_lo=e_lo,
+        E_hi=e_lo + span,
+        mask=m.copy(),
+    )
 
 
-def _loss(name: str, module: SNSLayer, u: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-    norm = (u - module.E_lo) / (module.E_hi - module.E_lo)
-    if name in BINARY_LAYERS:
-        err = torch.where(y > 0.5, torch.clamp(norm - 1.0, max=0.0), torch.clamp(norm, min=0.0))
-    else:
-        err = torch.clamp(norm, 0.0, 1.0) - y
+def one_sided_loss(module: SNSLayer, u: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """Mean squared error of the normalised potential, one-sided at labels 0 and 1.
+
+    Past an edge the error is the distance to that edge in units of the activation range
+    held fixed for the step (detached), so widening the range to shrink the error of a
+    misclassified example is no descent direction; narrowing it about the switching point
+    always is.
+    """
+    width = torch.exp(module.log_range).detach()
+    below = (u - module.E_lo) / width
+    above = (u - module.E_hi) / width
+    err = torch.where(
+        y >= 1.0,
+        torch.clamp(above, max=0.0),
+        torch.where(y <= 0.0, torch.clamp(below, min=0.0), module.normalised(u) - y),
+    )
     return (err**2).mean()
 
 
 class _Data:
-    def __init__(self, layer: Layer, cfg: TrainingConfig, n: int, rng: np.random.Generator):
-        cols = layer_columns(n, rng, cfg.thresholds)
+    def __init__(
+        self, layer: Layer, cfg: TrainingConfig, n: int, rng: np.random.Generator, held_out: bool
+    ):
+        # Threshold layers train beside their thresholds; the analog ones over the whole
+        # workspace; held-out figures use the evaluation's distribution.
+        binary = layer.name in BINARY_LAYERS
+        edge = cfg.edge if binary and not held_out else 0.0
+        near = 0.7 if binary or held_out else 0.0
+        corners = 0.0 if binary or held_out else cfg.corners
+        cols = layer_columns(n, rng, cfg.thresholds, edge, near, corners)
         x, y = layer_arrays(layer.inputs, layer.neurons, layer.name, cols)
         self.x = torch.as_tensor(x)
+        self.steady = torch.as_tensor(y)
+        self.binary = binary
+        self.h0: torch.Tensor | None = None
+        self.y = self.steady
         if layer.dynamic:
+            # Initial activities; the module maps them to potentials with its E_lo, E_hi.
             h0 = rng.uniform(0.0, 1.0, (n, layer.n))
-            self.h0: torch.Tensor | None = torch.as_tensor(h0)
+            self.h0 = torch.as_tensor(h0)
             self.y = torch.as_tensor(motor_trajectory(y, h0, cfg.window, cfg.dt))
-            self.steady = torch.as_tensor(y)
-        else:
-            self.h0, self.y, self.steady = None, torch.as_tensor(y), torch.as_tensor(y)
 
-    def run(self, module: SNSLayer, idx: torch.Tensor | slice, window: int) -> torch.Tensor:
-        h0 = None if self.h0 is None else self.h0[idx]
-        steps = window if self.h0 is not None else 1
-        x = self.x[idx].unsqueeze(1).expand(-1, steps, -1)
-        u = module(x, h0)
-        return u if self.h0 is not None else u[:, 0]
+    def loss(self, module: SNSLayer, idx: torch.Tensor | slice, window: int) -> torch.Tensor:
+        x = self.x[idx]
+        if self.h0 is None:
+            u = module(x.unsqueeze(1))[:, 0]
+        else:
+            h0 = module.potential(self.h0[idx])
+            u = module(x.unsqueeze(1).expand(-1, window, -1), h0)
+        return one_sided_loss(module, u, self.y[idx])
+
+    @torch.no_grad()
+    def error(self, module: SNSLayer) -> float:
+        """Validation figure: fraction of wrong binary outputs, or RMS error in mm."""
+        x = self.x.unsqueeze(1)
+        if self.h0 is None:
+            act, label = module.activity(module(x)[:, 0]), self.steady
+        else:
+            u = module(x.expand(-1, self.y.shape[1], -1), module.potential(self.h0))
+            act, label = module.activity(u), self.y
+        if self.binary:
+            return float(((act > 0.5) != (label > 0.5)).double().mean())
+        return float(torch.sqrt(((act - label) ** 2).mean()) * 600.0)
 
 
 def train_layer(
@@ -158,54 +223,60 @@ def train_layer(
 ) -> tuple[Layer, LayerReport]:
     start = time.perf_counter()
     torch.manual_seed(int(rng.integers(2**31)))
-    train = _Data(layer, cfg, cfg.examples, rng)
-    val = _Data(layer, cfg, cfg.held_out, rng)
-    test = _Data(layer, cfg, cfg.held_out, rng)
+    train = _Data(layer, cfg, cfg.examples, rng, held_out=False)
+    val = _Data(layer, cfg, cfg.held_out, rng, held_out=True)
+    test = _Data(layer, cfg, cfg.held_out, rng, held_out=True)
     module = to_module(layer, cfg.dt)
-    opt = torch.optim.Adam([module.W_in, module.V_in, module.b], lr=cfg.lr)
+    # Log-parameters are scale-free (a step is a relative change). In a threshold layer
+    # they keep their step size, so activation ranges keep narrowing towards sharp
+    # switches; elsewhere they decay with the additive parameters (W, b, E_mid), whose
+    # steps must become ever finer to place thresholds and slopes: the step size is held
+    # for the first part of training and then decays exponentially to lr * lr_final.
+    logs = [module.rho_in, module.rho_rec, module.log_tau, module.log_range]
+    additive = [module.W_in, module.W_rec, module.b, module.E_mid]
+    opt = torch.optim.Adam([{"params": additive}, {"params": logs}], lr=cfg.lr)
+    steps = cfg.epochs * math.ceil(cfg.examples / cfg.batch)
+    hold = cfg.hold * steps
 
-    def val_loss() -> float:
-        with torch.no_grad():
-            return float(_loss(layer.name, module, val.run(module, slice(None), cfg.window), val.y))
+    def decay(k: int) -> float:
+        return float(cfg.lr_final ** min(max(k - hold, 0.0) / max(steps - hold, 1.0), 1.0))
 
-    best, best_epoch = val_loss(), 0
-    best_state = {k: v.clone() for k, v in module.state_dict().items()}
-    losses = [best]
+    binary = layer.name in BINARY_LAYERS
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, [decay, (lambda k: 1.0) if binary else decay])
+
+    losses: list[float] = []
+    errors = [val.error(module)]
     for epoch in range(1, cfg.epochs + 1):
         perm = torch.randperm(cfg.examples)
+        total = 0.0
         for i in range(0, cfg.examples, cfg.batch):
-            idx = perm[i : i + cfg.batch]
             opt.zero_grad()
-            loss = _loss(layer.name, module, train.run(module, idx, cfg.window), train.y[idx])
+            loss = train.loss(module, perm[i : i + cfg.batch], cfg.window)
             loss.backward()
             opt.step()
+            sched.step()
             module.project_()
-        current = val_loss()
-        losses.append(current)
-        if current < best:
-            best, best_epoch = current, epoch
-            best_state = {k: v.clone() for k, v in module.state_dict().items()}
+            total += float(loss.detach()) * len(perm[i : i + cfg.batch])
+        losses.append(total / cfg.examples)
+        errors.append(val.error(module))
         if progress is not None:
-            progress(layer.name, epoch, current)
-    module.load_state_dict(best_state)
+            progress(layer.name, epoch, errors[-1])
     trained = from_module(module, layer)
-    metrics = layer_metrics(trained, test, cfg)
-    return trained, LayerReport(
-        layer.name, losses, best_epoch, metrics, time.perf_counter() - start
-    )
+    metrics = layer_metrics(trained, test.x.numpy(), test.steady.numpy(), cfg)
+    return trained, LayerReport(layer.name, losses, errors, metrics, time.perf_counter() - start)
 
 
-def layer_metrics(layer: Layer, data: _Data, cfg: TrainingConfig) -> dict[str, float]:
-    """Held-out figures: accuracy for logic layers, errors in mm for the position layers."""
-    x = data.x.numpy()
+def layer_metrics(
+    layer: Layer, x: np.ndarray, label: np.ndarray, cfg: TrainingConfig
+) -> dict[str, float]:
+    """Held-out figures: accuracy for logic layers, steady errors in mm for the others."""
     if layer.dynamic:
-        h = data.h0.numpy() if data.h0 is not None else np.zeros((len(x), layer.n))
+        h = np.zeros((len(x), layer.n))
         for _ in range(10 * cfg.window):
             h = layer.potentials(x, h, cfg.dt)
         act = layer.activity(h)
     else:
         act = layer.activity(layer.potentials(x, None, cfg.dt))
-    label = data.steady.numpy()
     if layer.name in BINARY_LAYERS:
         return {"accuracy": float(((act > 0.5) == (label > 0.5)).mean())}
     scale = np.full(layer.n, 600.0)
@@ -235,34 +306,3 @@ def train_all(
         layers.append(trained)
         reports.append(report)
     return layers, reports
-
-
-def train_and_save(
-    cfg: TrainingConfig,
-    output: Path,
-    progress: ProgressFn | None = None,
-    eval_examples: int = 20000,
-) -> dict[str, object]:
-    """Train, evaluate end to end, write weights + JSON record; return the record."""
-    start = time.perf_counter()
-    layers, reports = train_all(cfg, progress)
-    wall = time.perf_counter() - start
-    record: dict[str, object] = {
-        "training": cfg.as_dict(),
-        "training_wall_s": round(wall, 2),
-        "torch": torch.__version__,
-        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "layers": {
-            r.name: {
-                "held_out": r.metrics,
-                "best_epoch": r.best_epoch,
-                "initial_val_loss": r.losses[0],
-                "best_val_loss": min(r.losses),
-                "seconds": round(r.seconds, 2),
-            }
-            for r in reports
-        },
-        "end_to_end": evaluate(layers, cfg.thresholds, n=eval_examples, seed=cfg.seed + 1),
-    }
-    record["sha256"] = save_layers(layers, output, record)
-    return record

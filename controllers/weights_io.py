@@ -2,8 +2,10 @@
 
 ``grasper.npz`` holds, per layer, ``<layer>/<field>`` arrays (tau, b, W, V, E_lo, E_hi,
 mask, neurons, inputs); no pickles, so a file cannot run code when loaded. ``grasper.json``
-next to it records the training configuration, per-layer held-out accuracy and the
-sha256 of the ``.npz``; a mismatch means the pair is corrupt and loading fails.
+next to it records the training configuration, the evaluation figures and the sha256 of
+the ``.npz``; a mismatch means the pair is corrupt and loading fails. Loading also refuses
+a set whose recorded end-to-end figures miss the specification of
+``controllers.evaluation`` (or that has no record), unless ``strict=False``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import Any, cast
 import numpy as np
 
 from controllers.errors import ParameterError, WeightsError
+from controllers.evaluation import specification_failures
 from controllers.grasper_design import analytic_layers
 from controllers.network import Layer
 
@@ -65,8 +68,10 @@ def read_metadata(path: Path) -> dict[str, Any]:
     return record
 
 
-def load_layers(path: Path) -> tuple[list[Layer], str]:
-    """Load and check weights against the network's structure; return (layers, sha256)."""
+def load_layers(path: Path, strict: bool = True) -> tuple[list[Layer], str]:
+    """Load and check weights against the network's structure; return (layers, sha256).
+
+    ``strict`` also requires the record and its figures to meet the specification."""
     if not path.is_file():
         raise WeightsError(f"weights file {path} does not exist (run `grasper train` to create it)")
     digest = sha256_of(path)
@@ -81,10 +86,25 @@ def load_layers(path: Path) -> tuple[list[Layer], str]:
             arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         raise WeightsError(f"weights file {path} is not a readable .npz: {exc}") from None
-    layers = []
-    for reference in analytic_layers():
-        layers.append(_layer_from_arrays(reference, arrays, path))
+    layers = [_layer_from_arrays(reference, arrays, path) for reference in analytic_layers()]
+    if strict:
+        _check_specification(path)
     return layers, digest
+
+
+def _check_specification(path: Path) -> None:
+    record = read_metadata(path)
+    if "sha256" not in record:
+        raise WeightsError(
+            f"weights file {path} has no record {metadata_path(path).name} with its checksum "
+            "and evaluation figures; write weights with `grasper train`"
+        )
+    figures = record.get("end_to_end")
+    failures = specification_failures(figures if isinstance(figures, dict) else {})
+    if failures:
+        raise WeightsError(
+            f"weights file {path} fails its specification check: " + "; ".join(failures)
+        )
 
 
 def _layer_from_arrays(reference: Layer, arrays: dict[str, np.ndarray], path: Path) -> Layer:

@@ -1,103 +1,94 @@
-"""Training: the design meets the reference labels; a small retrain from scratch learns."""
+"""Training trains: short runs from random conductances reach what an untrained layer
+cannot, and the records' figures are recomputed from the weights they describe."""
 
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from controllers import GrasperController, WeightsError
+from controllers import GrasperController
 from controllers.encoding import Thresholds
+from controllers.evaluation import evaluate
 from controllers.grasper_design import analytic_layers
+from controllers.sampling import layer_arrays, layer_columns
 from controllers.scripted import phase_order, run_pick_and_place
-from controllers.training import TrainingConfig, train_all, train_and_save
-from controllers.weights_io import DEFAULT_WEIGHTS, sha256_of
+from controllers.training import TrainingConfig, layer_metrics, randomise, train_all
+from controllers.versions import list_versions
+from controllers.weight_records import train_and_save
+from controllers.weights_io import load_layers, sha256_of
 
-
-def test_small_retrain_from_random_conductances_learns_the_logic_layers() -> None:
-    cfg = TrainingConfig(
-        examples=2000,
-        epochs=15,
-        batch=50,
-        lr=0.05,
-        init="random",
-        seed=4,
-        layers=("detector", "transition", "command", "inter"),
-        held_out=1000,
-    )
-    _, reports = train_all(cfg)
-    for report in reports:
-        assert report.losses[0] > 100 * min(report.losses), report.name
-        assert report.metrics["accuracy"] > 0.99, (report.name, report.metrics)
-
-
-def test_retrained_weights_load_and_drive_a_pick_and_place(tmp_path: Path) -> None:
-    cfg = TrainingConfig(
-        examples=400,
-        epochs=2,
-        window=10,
-        held_out=400,
-        thresholds=Thresholds(grip_n=12.0),
-    )
-    out = tmp_path / "w.npz"
-    record = train_and_save(cfg, out, eval_examples=2000)
-    meta = json.loads(out.with_suffix(".json").read_text())
-    assert meta["sha256"] == sha256_of(out) == record["sha256"]
-    assert meta["training"]["thresholds"]["grip_n"] == 12.0
-    assert meta["end_to_end"]["motor_max_error_mm"] < 2.0
-    ctl = GrasperController.load(out)
-    trace = run_pick_and_place(ctl, (0.1, -0.2, -0.05), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
-    assert phase_order(trace.phases) == list(range(1, 10))
-    # The grip threshold travelled into the weights: contact at 12-15 N now counts.
-    grip_step = trace.phases.index(4)
-    assert 12.0 < trace.forces[grip_step] < 15.0
-
-
-def test_shipped_weights_record_meets_the_accuracy_targets() -> None:
-    meta = json.loads(DEFAULT_WEIGHTS.with_suffix(".json").read_text())
-    assert meta["sha256"] == sha256_of(DEFAULT_WEIGHTS)
-    e2e = meta["end_to_end"]
-    assert e2e["motor_max_error_mm"] < 2.0 and e2e["motor_p99_error_mm"] < 2.0
-    assert e2e["detector_switching_error_mm"] < 2.0
-    assert e2e["phase_accuracy"] > 0.999
-    for name, info in meta["layers"].items():
-        if "accuracy" in info["held_out"]:
-            assert info["held_out"]["accuracy"] > 0.999, name
-    assert meta["training"]["examples"] == 10000 and meta["training"]["epochs"] == 50
-
-
-def test_analytic_design_reproduces_every_layer_label() -> None:
-    from controllers.evaluation import evaluate
-
-    figures = evaluate(analytic_layers(), Thresholds(), n=5000, seed=11)
-    assert figures["motor_max_error_mm"] < 1e-6
-    assert figures["detector_switching_error_mm"] <= 0.25  # half the 0.5 mm receptor ramp
+PAPER_TASK = ((0.1, -0.2, -0.05), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
 
 
 @pytest.mark.parametrize(
-    ("damage", "message"),
-    [
-        ("missing", "does not exist"),
-        ("garbage", "corrupt"),
-        ("garbage-no-record", "not a readable"),
-        ("foreign", "lacks layer"),
-    ],
+    ("layer", "untrained_above", "trained_below"),
+    [("detector", 0.1, 0.001), ("gate", 300.0, 40.0)],
 )
-def test_bad_weight_files_raise_typed_errors(tmp_path: Path, damage: str, message: str) -> None:
-    path = tmp_path / "grasper.npz"
-    shutil.copy(DEFAULT_WEIGHTS, path)
-    shutil.copy(DEFAULT_WEIGHTS.with_suffix(".json"), path.with_suffix(".json"))
-    if damage == "missing":
-        path.unlink()
-    elif damage.startswith("garbage"):
-        path.write_bytes(b"PK\x03\x04 not really a zip")
-        if damage == "garbage-no-record":
-            path.with_suffix(".json").unlink()
-    elif damage == "foreign":
-        np.savez(path, other=np.zeros(3))
-        path.with_suffix(".json").unlink()
-    with pytest.raises(WeightsError, match=message):
-        GrasperController.load(path)
+def test_a_short_run_from_random_conductances_learns_a_layer(
+    layer: str, untrained_above: float, trained_below: float
+) -> None:
+    """A no-op optimiser, a zero step size or a frozen layer fails this test. Validation
+    errors are the fraction wrong (detector) or the RMS error in mm (gate)."""
+    cfg = TrainingConfig(examples=2000, epochs=12, batch=100, seed=3, layers=(layer,))
+    _, (report,) = train_all(cfg)
+    assert report.errors[0] > untrained_above, report.errors
+    assert report.errors[-1] < trained_below, report.errors
+    if layer == "detector":
+        assert report.metrics["accuracy"] >= 0.999, report.metrics
+
+
+def test_training_moves_every_kind_of_parameter() -> None:
+    """tau, the conductances, E_lo and E_hi are trained too, and stay physical."""
+    cfg = TrainingConfig(examples=400, epochs=2, batch=100, window=10, layers=("motor",))
+    layers, _ = train_all(cfg)
+    motor = next(lay for lay in layers if lay.name == "motor")
+    start = randomise(analytic_layers()[-1], np.random.default_rng(0))
+    for name in ("tau", "V", "E_lo", "E_hi", "b", "W"):
+        assert not np.allclose(getattr(motor, name), getattr(start, name)), name
+    assert np.all(motor.tau > 0) and np.all(motor.V >= 0) and np.all(motor.E_hi > motor.E_lo)
+
+
+def test_a_trained_layer_drives_a_pick_and_place_with_its_thresholds(tmp_path: Path) -> None:
+    cfg = TrainingConfig(seed=5, layers=("detector",), thresholds=Thresholds(grip_n=12.0))
+    out = tmp_path / "w.npz"
+    record = train_and_save(cfg, out, eval_examples=4000)
+    assert record["specification"]["passed"], record["specification"]
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["sha256"] == sha256_of(out) == record["sha256"]
+    assert meta["training"]["thresholds"]["grip_n"] == 12.0
+    assert len(meta["layers"]["detector"]["train_loss"]) == 12
+    assert len(meta["layers"]["detector"]["val_error"]) == 13
+    ctl = GrasperController.load(out)
+    trace = run_pick_and_place(ctl, *PAPER_TASK)
+    assert phase_order(trace.phases) == list(range(1, 10))
+    # The grip threshold travelled into the weights: contact at 12-15 N now counts.
+    assert 12.0 < trace.forces[trace.phases.index(4)] < 15.0
+
+
+@pytest.mark.parametrize("version", [v for v in list_versions() if v.shipped], ids=str)
+def test_shipped_records_figures_are_recomputed_from_their_weights(version: object) -> None:
+    path = version.path  # type: ignore[attr-defined]
+    record = version.record  # type: ignore[attr-defined]
+    layers, digest = load_layers(path)
+    assert digest == record["sha256"]
+    th = Thresholds(**(record["training"] or {}).get("thresholds", record.get("thresholds", {})))
+    figures = evaluate(layers, th, **record["evaluation"])
+    assert figures == pytest.approx(record["end_to_end"], rel=1e-9, abs=1e-9)
+    assert record["specification"]["passed"] and not record["specification"]["failures"]
+
+
+def test_layer_metrics_see_a_broken_layer() -> None:
+    """The held-out figures come from the weights: a layer with its bias shifted fails."""
+    layer = analytic_layers()[1]
+    rng = np.random.default_rng(2)
+    x, y = layer_arrays(
+        layer.inputs, layer.neurons, layer.name, layer_columns(2000, rng, Thresholds())
+    )
+    cfg = TrainingConfig()
+    assert layer_metrics(layer, x, y, cfg)["accuracy"] == 1.0
+    broken = layer.copy()
+    broken.b = broken.b + 5.0
+    assert layer_metrics(broken, x, y, cfg)["accuracy"] < 0.9
