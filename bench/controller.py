@@ -5,7 +5,9 @@
 3. Side by side against SNS-Toolbox 1.5.2 (numpy and torch backends): one step of the same
    random dense non-spiking network (one population, dense self-connection) at n = 50 and
    n = 1000; rounds are interleaved so that load from other processes hits all alike.
-4. Wall time of the full Table 1 training of all layers (``--skip-training`` to omit).
+4. Wall time of the full Table 1 training of all layers from random conductances, with
+   the end-to-end figures of the result (``--skip-training`` to omit, ``--training-only``
+   for this one alone, ``--seed``).
 
 Everything runs on one thread (OpenBLAS and torch) so figures compare like with like.
 """
@@ -140,30 +142,36 @@ def bench_toolbox(n: int, rounds: int) -> dict[str, float]:
     }
 
 
-def bench_training() -> dict[str, float]:
+def bench_training(seed: int) -> dict[str, float]:
+    """The whole network from random conductances at Table 1 settings, and its figures."""
+    from controllers.evaluation import evaluate
     from controllers.training import TrainingConfig, train_all
 
+    cfg = TrainingConfig(seed=seed)
     start = time.perf_counter()
-    _, reports = train_all(TrainingConfig())
+    layers, reports = train_all(cfg)
     wall = time.perf_counter() - start
-    return {"wall_s": wall, **{f"{r.name}_s": r.seconds for r in reports}}
+    figures = evaluate(layers, cfg.thresholds, seed=seed + 1)
+    return {"wall_s": wall, **{f"{r.name}_s": r.seconds for r in reports}, **figures}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=31, help="timed rounds per figure")
     parser.add_argument("--skip-training", action="store_true")
+    parser.add_argument("--training-only", action="store_true")
+    parser.add_argument("--seed", type=int, default=0, help="training seed")
     args = parser.parse_args()
     print(f"# controller benchmarks, {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}")
     print(f"load average at start: {os.getloadavg()}")
-    results = {
-        "single_step": bench_single(args.rounds),
-        "batched_4096": bench_batched(4096, args.rounds),
-        "toolbox_n50": bench_toolbox(50, args.rounds),
-        "toolbox_n1000": bench_toolbox(1000, max(5, args.rounds // 3)),
-    }
+    results = {}
+    if not args.training_only:
+        results["single_step"] = bench_single(args.rounds)
+        results["batched_4096"] = bench_batched(4096, args.rounds)
+        results["toolbox_n50"] = bench_toolbox(50, args.rounds)
+        results["toolbox_n1000"] = bench_toolbox(1000, max(5, args.rounds // 3))
     if not args.skip_training:
-        results["training_table1"] = bench_training()
+        results["training_table1"] = bench_training(args.seed)
     for name, figures in results.items():
         print(f"\n## {name}")
         for key, value in figures.items():

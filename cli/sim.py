@@ -77,16 +77,21 @@ def sim(
     gui: Annotated[bool, typer.Option("--gui", help="open the PyBullet viewer")] = False,
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
     workers: Annotated[int, typer.Option("--workers", help="processes for --sweep")] = 2,
+    controller_version: Annotated[
+        str, typer.Option("--controller", help="controller version name or .npz file")
+    ] = "grasper",
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
 
     if sweep is not None:
+        if controller_version != "grasper":
+            _fail("--controller applies to single episodes; sweeps run the default controller")
         _sweep(sweep, seed, workers, as_json)
         return
     import asyncio
 
-    from controllers import GrasperController
+    from controllers import ControllerError, GrasperController
     from sim.episode import run_episode
     from sim.rig import SimRig
     from sim.task import PAPER_OBJECT_POSITION, PAPER_TARGET_POSITION, TaskSpec
@@ -104,7 +109,10 @@ def sim(
         )
     except TaskError as exc:
         _fail(str(exc))
-    controller = GrasperController.load()
+    try:
+        controller = GrasperController.load(controller_version)
+    except ControllerError as exc:
+        _fail(str(exc))
 
     async def episode() -> Any:
         rig = SimRig(task, gui=gui)

@@ -58,7 +58,7 @@ def train(
     examples: Annotated[int, typer.Option(min=10, help="Training examples per layer.")] = 10000,
     window: Annotated[int, typer.Option(min=1, help="Time steps per constant input series.")] = 50,
     batch: Annotated[int, typer.Option(min=1, help="Mini-batch size.")] = 200,
-    lr: Annotated[float, typer.Option(min=0.0, help="Adam's initial step size.")] = 0.05,
+    lr: Annotated[float, typer.Option(min=0.0, help="Adam's initial step size.")] = 0.2,
     seed: Annotated[int, typer.Option(help="Random seed (data, initialisation).")] = 0,
     init: Annotated[
         str,

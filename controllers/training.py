@@ -56,10 +56,10 @@ class TrainingConfig:
     window: int = 50
     batch: int = 200
     epochs: int = 50
-    lr: float = 0.1
+    lr: float = 0.2
     """Adam's initial step size; it decays exponentially to ``lr * lr_final``."""
     lr_final: float = 1e-4
-    hold: float = 0.7
+    hold: float = 0.9
     """Fraction of the steps at the initial step size before the decay starts."""
     edge: float = 0.5
     """Fraction of training samples drawn beside a threshold (``controllers.sampling``)."""

@@ -60,6 +60,7 @@ class TrialRequest(Strict):
     object_position: Vec3 = Field(PAPER_OBJECT_POSITION, description="object centre, metres")
     target_position: Vec3 = Field(PAPER_TARGET_POSITION, description="target centre, metres")
     seed: int = Field(0, ge=0, le=2**31 - 1)
+    controller: str = Field("grasper", description="controller version (grasper controllers list)")
     realtime: bool = Field(True, description="sim only: false runs as fast as possible")
     queue: bool = Field(False, description="queue behind a running trial instead of 409")
     options: TrialOptions = TrialOptions.model_validate({})

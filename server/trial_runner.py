@@ -108,7 +108,13 @@ def prepare_trial(
 ) -> TrialJob:
     if request.rig != "sim" and not request.realtime:
         raise InvalidTrial("realtime", f"the {request.rig} rig always runs in real time")
+    from controllers import ControllerError, GrasperController
+
     task = build_task(request, description.workspace)
+    try:
+        GrasperController.load(request.controller)
+    except ControllerError as exc:
+        raise InvalidTrial("controller", str(exc)) from None
     paced = request.realtime or description.realtime
     config = {
         "request": request.model_dump(mode="json"),
@@ -207,7 +213,7 @@ class TrialJob:
         reason: str | None = "the trial did not start"
         result: EpisodeResult | None = None
         try:
-            controller = GrasperController.load()
+            controller = GrasperController.load(self.config["request"]["controller"])
             rig = await provider.acquire(self.task)
             names = list(controller.activities)
             config = {
@@ -218,6 +224,7 @@ class TrialJob:
                     "details": dict(rig.description.details),
                 },
                 "controller": {
+                    "version": self.config["request"]["controller"],
                     "weights_sha256": controller.weights_sha256,
                     "command_neurons": [n for n in PHASE_NAMES if n in names],
                 },

@@ -130,3 +130,9 @@ def test_train_writes_a_passing_set_to_a_new_named_version(tmp_path: Path) -> No
     record = json.loads(written.with_suffix(".json").read_text())
     assert record["specification"]["passed"] and record["sha256"] == sha256_of(written)
     assert GrasperController.load(written).metadata["origin"] == "trained (init random, seed 5)"
+
+
+def test_sim_refuses_an_unknown_controller_version(tmp_path: Path) -> None:
+    out = _grasper(tmp_path, "sim", "--controller", "nope")
+    assert out.returncode == 2
+    assert "no controller version named 'nope'" in out.stderr
