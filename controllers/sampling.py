@@ -10,6 +10,8 @@ command activity is a one-hot phase (or none, phase IX).
 
 from __future__ import annotations
 
+from dataclasses import astuple, dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -50,15 +52,9 @@ def _corners(n: int, rng: np.random.Generator, lower: FloatArray, upper: FloatAr
     return np.where(rng.random((n, 3)) < 0.5, lower + inset, upper - inset)
 
 
-def sample_readings(
-    n: int,
-    rng: np.random.Generator,
-    th: Thresholds,
-    edge: float = 0.0,
-    near: float = 0.7,
-    corners: float = 0.0,
-) -> FloatArray:
-    """Raw readings (n, 12): positions in metres, forces in newtons.
+@dataclass(frozen=True)
+class Mix:
+    """How situations are drawn; the default is the evaluation's distribution.
 
     ``edge`` is the fraction of the near-reference and near-threshold samples drawn within
     ``EDGE_M`` (``EDGE_N``) of a threshold: training uses it so that every threshold is
@@ -70,6 +66,17 @@ def sample_readings(
     box for the grasper, of the workspace for object and target), the
     largest displacements, where a relay's off state is hardest to keep.
     """
+
+    edge: float = 0.0
+    near: float = 0.7
+    corners: float = 0.0
+
+
+def sample_readings(
+    n: int, rng: np.random.Generator, th: Thresholds, mix: Mix | None = None
+) -> FloatArray:
+    """Raw readings (n, 12): positions in metres, forces in newtons, drawn as ``mix`` says."""
+    edge, near, corners = astuple(mix if mix is not None else Mix())
     obj = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     tar = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     hover = np.array([0.0, 0.0, th.hover_m])
@@ -130,15 +137,10 @@ def sample_command_states(n: int, rng: np.random.Generator) -> Columns:
 
 
 def layer_columns(
-    n: int,
-    rng: np.random.Generator,
-    th: Thresholds,
-    edge: float = 0.0,
-    near: float = 0.7,
-    corners: float = 0.0,
+    n: int, rng: np.random.Generator, th: Thresholds, mix: Mix | None = None
 ) -> Columns:
     """Every layer's specified activities for n sampled situations, by neuron name."""
-    readings = sample_readings(n, rng, th, edge, near, corners)
+    readings = sample_readings(n, rng, th, mix)
     cols: Columns = {name: readings[:, i] for i, name in enumerate(READINGS)}
     prev = sample_command_states(n, rng)
     cols.update(receptor_targets(cols, th))

@@ -39,7 +39,7 @@ from controllers.encoding import READINGS, Thresholds
 from controllers.grasper_design import DT_S, analytic_layers
 from controllers.layer_targets import motor_trajectory
 from controllers.network import Layer
-from controllers.sampling import layer_arrays, layer_columns
+from controllers.sampling import Mix, layer_arrays, layer_columns
 from controllers.sns_torch import SNSLayer
 
 BINARY_LAYERS = ("receptor", "detector", "transition", "command", "inter")
@@ -179,10 +179,13 @@ class _Data:
         # Threshold layers train beside their thresholds; the analog ones over the whole
         # workspace; held-out figures use the evaluation's distribution.
         binary = layer.name in BINARY_LAYERS
-        edge = cfg.edge if binary and not held_out else 0.0
-        near = 0.7 if binary or held_out else 0.0
-        corners = 0.0 if binary or held_out else cfg.corners
-        cols = layer_columns(n, rng, cfg.thresholds, edge, near, corners)
+        if held_out:
+            mix = Mix()
+        elif binary:
+            mix = Mix(edge=cfg.edge)
+        else:
+            mix = Mix(near=0.0, corners=cfg.corners)
+        cols = layer_columns(n, rng, cfg.thresholds, mix)
         x, y = layer_arrays(layer.inputs, layer.neurons, layer.name, cols)
         self.x = torch.as_tensor(x)
         self.steady = torch.as_tensor(y)

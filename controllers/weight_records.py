@@ -33,7 +33,7 @@ def evaluation_record(
     failures = specification_failures(figures)
     return {
         "end_to_end": figures,
-        "evaluation": {"examples": n, "seed": seed},
+        "evaluation": {"n": n, "seed": seed},
         "specification": {
             "passed": not failures,
             "failures": failures,

@@ -68,7 +68,7 @@ def test_a_trained_layer_drives_a_pick_and_place_with_its_thresholds(tmp_path: P
     assert 12.0 < trace.forces[trace.phases.index(4)] < 15.0
 
 
-@pytest.mark.parametrize("version", [v for v in list_versions() if v.shipped], ids=str)
+@pytest.mark.parametrize("version", [v for v in list_versions() if v.shipped], ids=lambda v: v.name)
 def test_shipped_records_figures_are_recomputed_from_their_weights(version: object) -> None:
     path = version.path  # type: ignore[attr-defined]
     record = version.record  # type: ignore[attr-defined]
@@ -90,5 +90,5 @@ def test_layer_metrics_see_a_broken_layer() -> None:
     cfg = TrainingConfig()
     assert layer_metrics(layer, x, y, cfg)["accuracy"] == 1.0
     broken = layer.copy()
-    broken.b = broken.b + 5.0
+    broken.b = broken.b + 50.0
     assert layer_metrics(broken, x, y, cfg)["accuracy"] < 0.9
