@@ -51,16 +51,19 @@ def test_training_moves_every_kind_of_parameter() -> None:
     assert np.all(motor.tau > 0) and np.all(motor.V >= 0) and np.all(motor.E_hi > motor.E_lo)
 
 
-def test_a_trained_layer_drives_a_pick_and_place_with_its_thresholds(tmp_path: Path) -> None:
-    cfg = TrainingConfig(seed=5, layers=("detector",), thresholds=Thresholds(grip_n=12.0))
+@pytest.mark.slow
+def test_trained_layers_drive_a_pick_and_place_with_its_thresholds(tmp_path: Path) -> None:
+    cfg = TrainingConfig(
+        seed=5, layers=("receptor", "detector"), thresholds=Thresholds(grip_n=12.0)
+    )
     out = tmp_path / "w.npz"
     record = train_and_save(cfg, out, eval_examples=4000)
     assert record["specification"]["passed"], record["specification"]
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["sha256"] == sha256_of(out) == record["sha256"]
     assert meta["training"]["thresholds"]["grip_n"] == 12.0
-    assert len(meta["layers"]["detector"]["train_loss"]) == 12
-    assert len(meta["layers"]["detector"]["val_error"]) == 13
+    assert len(meta["layers"]["receptor"]["train_loss"]) == 50
+    assert len(meta["layers"]["detector"]["val_error"]) == 51
     ctl = GrasperController.load(out)
     trace = run_pick_and_place(ctl, *PAPER_TASK)
     assert phase_order(trace.phases) == list(range(1, 10))
@@ -92,3 +95,10 @@ def test_layer_metrics_see_a_broken_layer() -> None:
     broken = layer.copy()
     broken.b = broken.b + 50.0
     assert layer_metrics(broken, x, y, cfg)["accuracy"] < 0.9
+
+
+@pytest.mark.parametrize("version", [v for v in list_versions() if v.shipped], ids=lambda v: v.name)
+def test_every_shipped_version_drives_a_pick_and_place(version: object) -> None:
+    ctl = GrasperController.load(version.name)  # type: ignore[attr-defined]
+    trace = run_pick_and_place(ctl, *PAPER_TASK)
+    assert phase_order(trace.phases) == list(range(1, 10))

@@ -123,7 +123,7 @@ def test_train_refuses_the_shipped_file_and_a_failing_set(tmp_path: Path) -> Non
 
 @pytest.mark.slow
 def test_train_writes_a_passing_set_to_a_new_named_version(tmp_path: Path) -> None:
-    args = ["--layers", "detector", "--seed", "5", "--eval-examples", "4000"]
+    args = ["--layers", "receptor,detector", "--seed", "5", "--eval-examples", "4000"]
     done = _grasper(tmp_path, "train", *args)
     assert done.returncode == 0, done.stdout + done.stderr
     (written,) = (tmp_path / "mine").glob("grasper-random-s5-*.npz")
