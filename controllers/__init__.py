@@ -5,7 +5,7 @@ This package imports nothing of the project. Its public API:
 - ``controllers.sns.SNSNetwork``: a generic SNS from conductances (numpy);
   ``controllers.sns_torch.SNSLayer.from_network`` makes it trainable
 - ``GrasperController`` / ``BatchedGrasperController``: the grasper controller of
-  docs/controller.md with its shipped trained weights
+  docs/controller.md, loaded by controller version (``controllers.versions``)
 - ``controllers.scripted``: a kinematic stand-in rig that runs a pick-and-place open loop
 - ``controllers.errors``: the package's exception tree
 """

@@ -27,6 +27,7 @@ def test_sim_trial_streams_to_success_and_csv_matches_json(sim_server: ServerPro
         assert header["command_neurons"] and set(header["command_neurons"]) <= set(names)
         config = end["trial"]["config"]
         assert len(config["controller"]["weights_sha256"]) == 64
+        assert config["controller"]["version"] == "grasper"
         assert config["calibration_profiles"] == {"jaw": "paper-eq7", "muscle": "paper-eq9"}
         assert config["rig"]["kind"] == "sim" and config["software_version"]
 
@@ -99,6 +100,7 @@ def test_a_trial_running_flat_out_still_aborts_at_once(sim_server: ServerProcess
         ({"rig": "hardware"}, "rig"),
         ({"realtime": "sometimes"}, "realtime"),
         ({"colour": "red"}, "colour"),
+        ({"controller": "nope"}, "controller"),
     ],
 )
 def test_bad_requests_are_422_with_field_and_leave_nothing(
