@@ -196,6 +196,9 @@ def sim(
             help="jaw forces the controller reads: contact (simulated) or proxy (as the hardware)",
         ),
     ] = "contact",
+    controller_version: Annotated[
+        str, typer.Option("--controller", help="controller version name or .npz file")
+    ] = "grasper",
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
@@ -211,11 +214,13 @@ def sim(
         from controllers.grasp_modes import GRASP_MODES
 
         modes = [replace(mode, name=name) for name in GRASP_MODES] if compare_modes else [mode]
+        if controller_version != "grasper":
+            _fail("--controller applies to single episodes; sweeps run the default controller")
         _sweep(sweep, seed, workers, as_json, modes, harm, plot, sensing)
         return
     import asyncio
 
-    from controllers import GrasperController
+    from controllers import ControllerError, GrasperController
     from sim.episode import run_episode
     from sim.rig import SimRig
     from sim.task import PAPER_OBJECT_POSITION, PAPER_TARGET_POSITION, TaskSpec
@@ -241,7 +246,10 @@ def sim(
             )
     except TaskError as exc:
         _fail(str(exc))
-    controller = GrasperController.load(grasp_mode=mode)
+    try:
+        controller = GrasperController.load(controller_version, grasp_mode=mode)
+    except ControllerError as exc:
+        _fail(str(exc))
 
     async def episode() -> Any:
         rig = SimRig(task, gui=gui, force_sensing=sensing)

@@ -104,7 +104,13 @@ def prepare_trial(
         raise InvalidTrial(
             "options.force_sensing", f"the {request.rig} rig reads the pressure proxy only"
         )
+    from controllers import ControllerError, GrasperController
+
     task = build_task(request, description.workspace)
+    try:
+        GrasperController.load(request.controller)
+    except ControllerError as exc:
+        raise InvalidTrial("controller", str(exc)) from None
     paced = request.realtime or description.realtime
     config = {
         "request": request.model_dump(mode="json"),
@@ -210,7 +216,10 @@ class TrialJob:
         reason: str | None = "the trial did not start"
         result: EpisodeResult | None = None
         try:
-            controller = GrasperController.load(grasp_mode=GraspMode(**self.config["grasp_mode"]))
+            controller = GrasperController.load(
+                self.config["request"]["controller"],
+                grasp_mode=GraspMode(**self.config["grasp_mode"]),
+            )
             rig = await provider.acquire(self.task, force_sensing=self.force_sensing)
             rig.start_clock()  # the trial's clock and time limit count from its own start
             names = list(controller.activities)
@@ -222,6 +231,7 @@ class TrialJob:
                     "details": dict(rig.description.details),
                 },
                 "controller": {
+                    "version": self.config["request"]["controller"],
                     "weights_sha256": controller.weights_sha256,
                     "command_neurons": [n for n in PHASE_NAMES if n in names],
                 },
