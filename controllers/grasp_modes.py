@@ -24,7 +24,7 @@ with conductances derived here (docs/controller.md, "Grasp modes", draws each ci
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -96,13 +96,6 @@ def _check_range(label: str, value: float, bounds: tuple[float, float], unit: st
     lo, hi = bounds
     if not (math.isfinite(value) and lo <= value <= hi):
         raise ParameterError(f"{label} must lie in [{lo}, {hi}]{unit}, got {value}")
-
-
-def thresholds_of(metadata: Mapping[str, object]) -> Thresholds:
-    """The thresholds recorded with trained weights (``training.thresholds``), else defaults."""
-    training = metadata.get("training")
-    recorded = training.get("thresholds") if isinstance(training, Mapping) else None
-    return Thresholds(**recorded) if isinstance(recorded, dict) else Thresholds()
 
 
 def extend(layer: Layer, neurons: Sequence[str] = (), inputs: Sequence[str] = ()) -> LayerBuilder:

@@ -33,12 +33,12 @@ from controllers.encoding import (
     encode,
 )
 from controllers.errors import ObservationError, ParameterError
-from controllers.grasp_modes import GraspMode, thresholds_of
+from controllers.grasp_modes import GraspMode
 from controllers.grasper_design import COMMANDS, DT_S
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
 from controllers.versions import resolve
-from controllers.weights_io import load_layers, read_metadata
+from controllers.weights_io import load_layers, read_metadata, thresholds_of
 
 PHASE_NAMES = COMMANDS
 """Phase k (1..9) is PHASE_NAMES[k - 1], the name of its command neuron; 9 = done."""

@@ -14,11 +14,13 @@ import hashlib
 import io
 import json
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
+from controllers.encoding import Thresholds
 from controllers.errors import ParameterError, WeightsError
 from controllers.evaluation import specification_failures
 from controllers.grasper_design import analytic_layers
@@ -140,3 +142,13 @@ def _layer_from_arrays(reference: Layer, arrays: dict[str, np.ndarray], path: Pa
     if not np.array_equal(layer.mask, reference.mask):
         raise WeightsError(f"weights file {path}: layer {name!r} has a different synapse mask")
     return layer
+
+
+def thresholds_of(metadata: Mapping[str, object]) -> Thresholds:
+    """The thresholds a weight set was made for: its record's ``thresholds``, else
+    ``training.thresholds`` (records of older versions), else the defaults."""
+    recorded = metadata.get("thresholds")
+    if not isinstance(recorded, Mapping):
+        training = metadata.get("training")
+        recorded = training.get("thresholds") if isinstance(training, Mapping) else None
+    return Thresholds(**recorded) if isinstance(recorded, Mapping) else Thresholds()

@@ -12,27 +12,25 @@ weights' record), the defaults otherwise.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from controllers.encoding import Thresholds
+from controllers.weights_io import thresholds_of
 from sim.phases import roman
 
 Vec3 = tuple[float, float, float]
 
 
 def controller_thresholds(controller: object) -> Thresholds:
-    """The thresholds recorded in ``controller.metadata`` (trained weights), else the defaults."""
+    """The thresholds recorded with ``controller``'s weights, else the defaults."""
     metadata: Any = getattr(controller, "metadata", None)
-    recorded = (
-        metadata.get("training", {}).get("thresholds") if isinstance(metadata, dict) else None
-    )
-    if isinstance(recorded, dict):
-        try:
-            return Thresholds(**recorded)
-        except (TypeError, ValueError):
-            pass
-    return Thresholds()
+    if not isinstance(metadata, Mapping):
+        return Thresholds()
+    try:
+        return thresholds_of(metadata)
+    except (TypeError, ValueError):
+        return Thresholds()
 
 
 def _distance(phase: int, name: str, grasper: Vec3, point: Vec3, limit_m: float) -> str:

@@ -46,10 +46,11 @@ def test_grip_and_release_name_the_forces() -> None:
 
 def test_thresholds_come_from_the_weights_record() -> None:
     shipped = GrasperController.load()
-    assert controller_thresholds(shipped) == Thresholds(
-        **shipped.metadata["training"]["thresholds"]
-    )
-    retrained = type("Retrained", (), {"metadata": {"training": {"thresholds": {
-        **TH.as_dict(), "grip_n": 12.0}}}})()  # fmt: skip
+    assert controller_thresholds(shipped) == Thresholds(**shipped.metadata["thresholds"])
+    retrained = type("Retrained", (), {"metadata": {"thresholds": {
+        **TH.as_dict(), "grip_n": 12.0}}})()  # fmt: skip
     assert controller_thresholds(retrained).grip_n == 12.0
+    older = type("Older", (), {"metadata": {"training": {"thresholds": {
+        **TH.as_dict(), "grip_n": 13.0}}}})()  # fmt: skip
+    assert controller_thresholds(older).grip_n == 13.0
     assert controller_thresholds(object()) == TH
