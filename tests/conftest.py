@@ -8,6 +8,8 @@ from collections.abc import AsyncIterator
 
 import pytest
 
+pytest_plugins = ["harness.browser"]
+
 
 @pytest.fixture
 async def no_leaked_tasks() -> AsyncIterator[None]:

@@ -11,14 +11,13 @@ import httpx
 import pytest
 
 from harness.server_process import ServerProcess
-from tests.frontend.test_dashboard import page  # noqa: F401  (the browser fixture)
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_experiment_page_maps_outcomes_and_replays_a_failure(
-    page: object,  # noqa: F811
+    page: object,
     tmp_path: Path,
 ) -> None:
     from playwright.sync_api import Page, expect

@@ -1,4 +1,5 @@
-"""Browser-test fixtures: Debian's chromium through Playwright (never a downloaded browser)."""
+"""Browser fixtures for every test folder: Debian's chromium through Playwright (never a
+downloaded browser). Loaded as a pytest plugin by tests/conftest.py."""
 
 from __future__ import annotations
 
@@ -30,3 +31,11 @@ def browser() -> Iterator[Any]:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+@pytest.fixture
+def page(browser: Any) -> Iterator[Any]:
+    """A fresh page at a laptop-like size."""
+    page = browser.new_page(viewport={"width": 1400, "height": 950})
+    yield page
+    page.close()
