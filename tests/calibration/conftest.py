@@ -1,1 +1,0 @@
-"""Fixtures of the calibration tests: the dashboard tests' headless Chromium page."""
