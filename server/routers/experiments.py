@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Path, Query, Request, WebSocket, WebSocketDisconnect
-from fastapi.responses import JSONResponse, StreamingResponse
+from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 
 from experiments import ExperimentConfig, ExperimentError, ExperimentStore
@@ -25,7 +25,7 @@ from experiments.background import BackgroundRuns
 from experiments.errors import EngineUnavailable, ExperimentNotFound, InvalidExperiment
 from experiments.export import csv_chunks
 from experiments.store import FINAL_STATUSES
-from server.auth import websocket_access
+from server.auth import deny_websocket, websocket_access
 from server.deps import MUTATION
 from server.errors import (
     ExperimentBusy,
@@ -234,18 +234,14 @@ async def resume_experiment(experiment_id: ExperimentId, request: Request) -> Ex
 @router.websocket("/experiments/{experiment_id}/progress")
 async def experiment_progress(websocket: WebSocket, experiment_id: int) -> None:
     runs = _runs(websocket.app)
-    allowed, subprotocol = websocket_access(websocket)
-    if not allowed:
-        await websocket.send_denial_response(
-            JSONResponse({"error": "stream_refused", "message": "token required"}, 401)
-        )
+    refusal, subprotocol = websocket_access(websocket)
+    if refusal is not None:
+        await deny_websocket(websocket, *refusal)
         return
     try:
         first = _out(runs, experiment_id)
     except ExperimentMissing as exc:
-        await websocket.send_denial_response(
-            JSONResponse({"error": "experiment_not_found", "message": exc.message}, 404)
-        )
+        await deny_websocket(websocket, 404, exc.message)
         return
     await websocket.accept(subprotocol=subprotocol)
     t0, done0, sent = time.monotonic(), first.episodes_done, -1
