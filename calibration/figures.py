@@ -115,14 +115,12 @@ def _muscle_fit(profile: Mapping[str, Any]) -> Callable[[Any], None]:
 
 def _muscle_residuals(profile: Mapping[str, Any]) -> Callable[[Any], None]:
     steps = profile["statistics"]["plots"]["steps"]
-    c = profile["fit"]["coefficients"]
     dr = np.array(steps["contraction_mm"])
-    fitted = np.polyval([*(c[f"c{k}"] for k in range(6, 0, -1)), 0.0], dr)
 
     def draw(fig: Any) -> None:
         ax = fig.add_subplot()
         ax.axhline(0.0, color="#888", lw=0.8)
-        ax.plot(dr, np.array(steps["pressure_psig"]) - fitted, "o", color=COLOURS[0])
+        ax.plot(dr, steps["residuals_psig"], "o", color=COLOURS[0])
         ax.set(xlabel="radial contraction dr (mm)", ylabel="residual (psig)", title="Residuals")
 
     return draw

@@ -84,6 +84,9 @@ class MuscleFit:
                 "pressure_psig": self.pressure_psig.tolist(),
                 "contraction_mm": self.contraction_mm.tolist(),
                 "readings": self.readings_per_step.tolist(),
+                "residuals_psig": (
+                    self.pressure_psig - self.pressure(self.contraction_mm)
+                ).tolist(),
             },
             "polynomial": {
                 "contraction_mm": grid.tolist(),

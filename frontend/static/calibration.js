@@ -1,5 +1,6 @@
 // The calibration wizard: measurements in (file or typed table), fit, figures, save, activate;
 // and the closure-muscle sweep on a rig, step by step. Talks to /calibrations only.
+import { drawPlots } from "/static/calibration_plots.js";
 
 const $ = (id) => document.getElementById(id);
 const COLUMNS = {
@@ -84,9 +85,9 @@ function body() {
   return { body: JSON.stringify(tableRows()), type: "application/json" };
 }
 
-// ------------------------------------------------------------------ fit and figures
+// ------------------------------------------------------------------ fit and plots
 
-function renderFit(profile, figures) {
+function renderFit(profile) {
   const s = profile.statistics;
   $("fit-step").hidden = false;
   const p = s.preview;
@@ -120,14 +121,7 @@ function renderFit(profile, figures) {
       cmp.append(tr);
     }
   }
-  const box = $("figures");
-  box.replaceChildren();
-  for (const [name, svg] of Object.entries(figures)) {
-    const fig = el("figure", undefined, { "data-name": name });
-    if (svg.startsWith("/")) fig.append(el("img", undefined, { src: svg, alt: `${name} figure` }));
-    else fig.innerHTML = svg;
-    box.append(fig);
-  }
+  drawPlots($("figures"), profile);
 }
 
 async function fit() {
@@ -135,8 +129,8 @@ async function fit() {
   $("save-result").textContent = "";
   try {
     const { body: b, type } = body();
-    const draft = await api(`/calibrations/${kind()}/preview?figures=true`, { method: "POST", body: b, type });
-    renderFit(draft, draft.figures);
+    const draft = await api(`/calibrations/${kind()}/preview`, { method: "POST", body: b, type });
+    renderFit(draft);
     return draft;
   } catch (err) {
     $("fit-step").hidden = true;
@@ -160,8 +154,7 @@ async function save(activate) {
 async function showProfile(id) {
   const profile = await api(`/calibrations/${id}`);
   if (!profile.statistics.coefficients) return;
-  const names = profile.kind === "jaw" ? ["fit", "residuals", "stiffness"] : ["fit", "residuals"];
-  renderFit(profile, Object.fromEntries(names.map((n) => [n, `/calibrations/${id}/figures/${n}.svg`])));
+  renderFit(profile);
 }
 
 // ------------------------------------------------------------------ profiles

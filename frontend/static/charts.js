@@ -1,6 +1,7 @@
 // One uPlot chart per panel: drag to zoom, double-click to reset, hover read-out in the
 // legend, legend entries that toggle traces, a cursor shared by all charts of the view,
-// phase bands I-IX drawn on the canvas, a threshold line, and a PNG download.
+// phase bands I-IX drawn on the canvas, a threshold line, and a PNG download. Time is the
+// x axis unless the panel names another (axes.x); a trace may be drawn as points only.
 import uPlot from "/vendor/uplot/uPlot.esm.js";
 import { COMMANDED_DASH, RUN_DASHES, roman } from "/static/palette.js";
 
@@ -94,7 +95,8 @@ export class Chart {
           opts: {
             label: runs.length > 1 ? `${trace.label} · #${run.data.id}` : trace.label,
             stroke: trace.colour, width: trace.commanded ? 1.2 : 1.6, scale: trace.scale,
-            spanGaps: runs.length > 1, value: (u, v) => fmt(v), ...(dash ? { dash } : {}),
+            spanGaps: runs.length > 1 || Boolean(trace.spanGaps), value: (u, v) => fmt(v), ...(dash ? { dash } : {}),
+            ...(trace.points ? { paths: () => null, points: { show: true, size: 5, fill: trace.colour } } : {}),
           },
         });
       }
@@ -105,7 +107,8 @@ export class Chart {
   build() {
     if (this.plot) this.plot.destroy();
     this.layout = this.series();
-    const axes = [{ label: "time (s)", labelSize: 18, size: 34 }, { label: this.panel.axes.y, labelSize: 18, scale: "y" }];
+    const x = this.panel.axes.x ?? { label: "time (s)", legend: "t (s)", digits: 1 };
+    const axes = [{ label: x.label, labelSize: 18, size: 34 }, { label: this.panel.axes.y, labelSize: 18, scale: "y" }];
     const scales = { x: { time: false }, y: { range: minRange(this.panel.range?.y) } };
     if (this.panel.axes.z) {
       axes.push({ label: this.panel.axes.z, labelSize: 18, scale: "z", side: 1, grid: { show: false } });
@@ -114,7 +117,7 @@ export class Chart {
     const opts = {
       width: Math.max(this.host.clientWidth, 200), height: HEIGHT,
       scales, axes,
-      series: [{ label: "t (s)", value: (u, v) => (v == null ? "–" : v.toFixed(1)) }, ...this.layout.map((s) => s.opts)],
+      series: [{ label: x.legend, value: (u, v) => (v == null ? "–" : v.toFixed(x.digits)) }, ...this.layout.map((s) => s.opts)],
       cursor: { sync: { key: this.view.syncKey, setSeries: false }, drag: { x: true, y: false } },
       legend: { live: true },
       hooks: {

@@ -58,6 +58,7 @@ def test_statistics_match_curve_fit_on_the_step_means() -> None:
     )
     residuals = levels - eq9(dr, *popt)
     assert s.rmse == pytest.approx(np.sqrt(residuals @ residuals / (len(levels) - 6)), rel=1e-6)
+    np.testing.assert_allclose(fit.curves()["steps"]["residuals_psig"], residuals, atol=1e-6)
 
 
 def test_valid_range_ends_where_the_polynomial_turns_down() -> None:
