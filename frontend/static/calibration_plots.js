@@ -23,6 +23,15 @@ function aligned(groups) {
 
 const psig = (p) => `${p} psig`;
 
+// A margin of 2% of the shown span either side of x: uPlot draws from the first index of the
+// largest shown x, so without it repeated readings at the right edge would be left out.
+function padded(min, max) {
+  const pad = max > min ? (max - min) * 0.02 : 0.5;
+  return [min - pad, max + pad];
+}
+
+const xAxis = (label, legend, digits) => ({ label, legend, digits, range: (u, min, max) => padded(min, max) });
+
 function jawPlots(profile) {
   const plots = profile.statistics.plots;
   const rows = profile.data;
@@ -32,7 +41,7 @@ function jawPlots(profile) {
   const fitted = { x: plots.indentation_mm, ys: Object.fromEntries(curves.map((c, i) => [`fit${i}`, c.force_n])) };
   const stiffness = { x: plots.indentation_mm, ys: Object.fromEntries(curves.map((c, i) => [`k${i}`, c.stiffness_n_per_mm])) };
   const residuals = (x) => [{ x, ys: { residual: plots.residuals_n } }];
-  const indentation = { label: "indentation l (mm)", legend: "l (mm)", digits: 3 };
+  const indentation = xAxis("indentation l (mm)", "l (mm)", 3);
   return [
     {
       id: "fit", title: "Jaw force: data and fit", axes: { x: indentation, y: "force F (N)" },
@@ -49,7 +58,7 @@ function jawPlots(profile) {
     },
     {
       id: "residuals-pressure", title: "Residuals against pressure",
-      axes: { x: { label: "pressure P (psig)", legend: "P (psig)", digits: 2 }, y: "residual (N)" },
+      axes: { x: xAxis("pressure P (psig)", "P (psig)", 2), y: "residual (N)" },
       threshold: ZERO, data: aligned(residuals(rows.map((r) => r.pressure_psig))),
       traces: [{ key: "residual", label: "residual (N)", colour: MUSCLE_COLOUR, points: true }],
     },
@@ -63,7 +72,7 @@ function jawPlots(profile) {
 
 function musclePlots(profile) {
   const { steps, polynomial, monotone } = profile.statistics.plots;
-  const contraction = { label: "radial contraction dr (mm)", legend: "dr (mm)", digits: 3 };
+  const contraction = xAxis("radial contraction dr (mm)", "dr (mm)", 3);
   return [
     {
       id: "fit", title: "Closure muscle: data and fits", axes: { x: contraction, y: "pressure P (psig)" },

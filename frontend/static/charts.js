@@ -1,7 +1,8 @@
 // One uPlot chart per panel: drag to zoom, double-click to reset, hover read-out in the
 // legend, legend entries that toggle traces, a cursor shared by all charts of the view,
 // phase bands I-IX drawn on the canvas, a threshold line, and a PNG download. Time is the
-// x axis unless the panel names another (axes.x); a trace may be drawn as points only.
+// x axis unless the panel names another (axes.x: label, legend, digits, optional range
+// function); a trace may be drawn as points only.
 import uPlot from "/vendor/uplot/uPlot.esm.js";
 import { COMMANDED_DASH, RUN_DASHES, roman } from "/static/palette.js";
 
@@ -109,7 +110,7 @@ export class Chart {
     this.layout = this.series();
     const x = this.panel.axes.x ?? { label: "time (s)", legend: "t (s)", digits: 1 };
     const axes = [{ label: x.label, labelSize: 18, size: 34 }, { label: this.panel.axes.y, labelSize: 18, scale: "y" }];
-    const scales = { x: { time: false }, y: { range: minRange(this.panel.range?.y) } };
+    const scales = { x: { time: false, ...(x.range ? { range: x.range } : {}) }, y: { range: minRange(this.panel.range?.y) } };
     if (this.panel.axes.z) {
       axes.push({ label: this.panel.axes.z, labelSize: 18, scale: "z", side: 1, grid: { show: false } });
       scales.z = {};

@@ -54,6 +54,18 @@ def _hover_reads_the_stored_fit(page: Any, server: ServerProcess) -> None:
     for k, curve in enumerate(plots["curves"]):
         shown = float(legend_value(page, plot, k + 1))
         assert shown == pytest.approx(curve["stiffness_n_per_mm"][at], rel=0.01, abs=0.01)
+    # Repeats at the largest indentation are drawn: the x scale runs past them.
+    assert float(page.get_attribute("#plot-residuals-indentation", "data-xmax") or 0) > grid[-1]
+    over = page.locator("#plot-stiffness .u-over").bounding_box()
+    y = over["y"] + over["height"] / 2
+    full = float(page.get_attribute("#plot-stiffness", "data-xmax") or 0)
+    page.mouse.move(over["x"] + over["width"] * 0.2, y)
+    page.mouse.down()
+    page.mouse.move(over["x"] + over["width"] * 0.5, y, steps=5)
+    page.mouse.up()  # drag: zoom in
+    assert float(page.get_attribute("#plot-stiffness", "data-xmax") or 0) < 0.7 * full
+    page.mouse.dblclick(over["x"] + over["width"] * 0.5, y)  # double-click: reset
+    assert float(page.get_attribute("#plot-stiffness", "data-xmax") or 0) == pytest.approx(full)
     with page.expect_download() as png:
         page.click("#plot-stiffness .png")
     assert Path(png.value.path()).read_bytes()[:4] == b"\x89PNG"
