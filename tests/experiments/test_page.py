@@ -11,7 +11,7 @@ import httpx
 import pytest
 
 from harness.server_process import ServerProcess
-from tests.frontend.test_dashboard import page  # noqa: F401  (the browser fixture)
+from tests.frontend.conftest import browser, page  # noqa: F401  (the browser fixtures)
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]

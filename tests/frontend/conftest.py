@@ -30,3 +30,11 @@ def browser() -> Iterator[Any]:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+@pytest.fixture
+def page(browser: Any) -> Iterator[Any]:
+    """A 1280x800 page of the browser that accepts downloads (for the PNG buttons)."""
+    page = browser.new_page(viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    yield page
+    page.close()
