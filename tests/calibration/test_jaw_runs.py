@@ -47,7 +47,8 @@ def test_a_run_measures_the_active_jaw_and_stores_a_profile(server: ServerProces
         final = states[-1]
         assert final["status"] == "finished", final
         assert final["jaw_profile"] == "paper-eq7"
-        assert len(states) > 10  # readings arrived one by one
+        counts = [len(state["readings"]) for state in states]  # the stream polls the run:
+        assert counts == sorted(counts) and len(set(counts)) > 2  # its readings as they came
         profile = c.get(f"/calibrations/{final['profile_id']}").json()
     coefficients = profile["fit"]["coefficients"]
     fitted = JawCalibration(*(coefficients[f"c{k}"] for k in range(1, 7)))
