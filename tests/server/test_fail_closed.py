@@ -59,11 +59,15 @@ def test_a_corrupt_log_cuts_the_export_visibly_and_is_refused_at_the_next_start(
             with sqlite3.connect(db) as conn:  # every step into the main file
                 conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
             conn.close()
-            pages = db.stat().st_size // 4096
-            with open(db, "r+b") as f:  # random bytes over the later half: the steps
-                for page in range(pages // 2, pages):
-                    f.seek(page * 4096 + 100)
-                    f.write(os.urandom(3000))
+            steps_pages = "SELECT pageno FROM dbstat WHERE name = 'steps' ORDER BY pageno"
+            with sqlite3.connect(db) as conn:  # the steps table's pages, past its first
+                pages = [p for (p,) in conn.execute(steps_pages)][1:]
+                size = conn.execute("PRAGMA page_size").fetchone()[0]
+            conn.close()
+            with open(db, "r+b") as f:  # random bytes over the steps, nowhere else
+                for page in pages[len(pages) // 2 :]:
+                    f.seek((page - 1) * size + 100)
+                    f.write(os.urandom(size // 2))
             with (
                 pytest.raises(httpx.RemoteProtocolError, match="incomplete chunked read"),
                 c.stream("GET", f"/trials/{trial_id}/steps.csv") as export,

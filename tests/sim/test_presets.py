@@ -1,4 +1,4 @@
-"""Every object preset, each in its own shape and mass, completes the paper's task.
+"""Every object preset that cannot break, each in its own shape and mass, completes the task.
 
 The Fig. 8 presets carry the paper's six masses (58, 706, 328, 497, 62, 62.9 g); their
 shapes and sizes are ours. Each must pass phases I..IX and end on the target under both
@@ -25,9 +25,14 @@ def test_the_fig8_presets_carry_the_papers_masses() -> None:
     assert {n: round(PRESETS[n].mass_kg * 1000, 1) for n in FIG8_MASSES_G} == FIG8_MASSES_G
 
 
+RIGID = sorted(n for n, spec in PRESETS.items() if spec.crush_force_n is None)
+"""Every preset but the fragile ones, which the paper's grasp may crush by design (the grasp
+modes' tests cover them)."""
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sensing", ["contact", "proxy"])
-@pytest.mark.parametrize("name", sorted(PRESETS))
+@pytest.mark.parametrize("name", RIGID)
 async def test_every_preset_succeeds_in_its_own_shape(
     name: str, sensing: ForceSensing, controller: GrasperController
 ) -> None:
