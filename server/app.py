@@ -21,6 +21,7 @@ from frontend.vendor import uplot_files
 from server import http_errors
 from server.request_guard import WILDCARD_HOSTS, RequestGuard, allowed_host_names
 from server.routers import (
+    bringup,
     calibrations,
     controller,
     experiments,
@@ -71,6 +72,7 @@ def create_app(settings: ServerSettings | None = None) -> FastAPI:
         trials,
         stream,
         rig,
+        bringup,
         health,
         calibrations,
         experiments,

@@ -11,6 +11,8 @@
     ├── ProfileNotFound    404  no calibration profile with that id
     ├── RunNotFound        404  no calibration run (sweep, jaw run) with that id
     ├── InvalidCalibration 422  calibration data or a fit that cannot become a profile
+    ├── BringupRefused     422  a bring-up control outside a safety limit (nothing sent)
+    ├── BringupFailed      409  a bring-up control failed on the rig (it was made safe)
     ├── ExperimentMissing  404  no experiment with that id
     ├── ExperimentBusy     409  another experiment runs, or this one cannot do that now
     ├── ExperimentEngineUnavailable  409  Ray is not reachable at the address given
@@ -104,6 +106,16 @@ class InvalidCalibration(ServerError):
 
     status_code = 422
     code = "invalid_calibration"
+
+
+class BringupRefused(ServerError):
+    status_code = 422
+    code = "bringup_refused"
+
+
+class BringupFailed(ServerError):
+    status_code = 409
+    code = "bringup_failed"
 
 
 class InvalidExperimentRequest(InvalidTrial):

@@ -1,12 +1,15 @@
 // The rig panel: per rig, each device's connection, the pressures of a running trial, the
-// last error and the recent events (GET /rig/{kind}/status, refreshed with the header).
-import { api } from "/static/api.js";
+// last error and the recent events (GET /rig/{kind}/status, refreshed with the header), and
+// for the virtual and hardware rigs the bring-up controls (POST /rig/{kind}/bringup).
+// The controls are built once per rig so a refresh keeps what was typed and the last answer.
+import { api, describe, send } from "/static/api.js";
 
 const EVENTS_SHOWN = 5;
+const STEPS_MM = [0.1, 1, 10, 50];
 const esc = (s) => String(s ?? "").replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
 const mark = (ok) => (ok ? `<span class="ok">connected</span>` : `<span class="down">not connected</span>`);
 
-function rigHtml(rig, status) {
+function statusHtml(rig, status) {
   const devices = status.devices.length
     ? status.devices.map((d) => `<li>${d.name} <code>${esc(d.port)}</code>: ${mark(d.connected)}</li>`).join("")
     : `<li>${rig.kind === "sim" ? "simulated: no devices" : "devices open per trial"}</li>`;
@@ -26,7 +29,83 @@ function rigHtml(rig, status) {
     <ul class="events" aria-label="recent events of ${rig.kind}">${events || "<li>no events</li>"}</ul>`;
 }
 
+function controlsHtml(kind) {
+  const jog = ["x", "y", "z"].map((a) => ["-", "+"].map((s) =>
+    `<button type="button" data-jog="${a}" data-sign="${s}1" aria-label="jog ${a} ${s}">${a.toUpperCase()}${s === "-" ? "−" : "+"}</button>`).join("")).join("");
+  const ports = ["muscle", "jaw1", "jaw2", "jaw3"].map((p) => `<option>${p}</option>`).join("");
+  const mm = (n) => `<label>${n} <input name="${n}" type="number" step="0.1" placeholder="mm" aria-label="go to ${n} (mm)"></label>`;
+  return `<fieldset class="bringup" aria-label="bring-up controls of ${kind}">
+    <legend>bring-up <small>(Marlin mm; refused while a trial runs)</small></legend>
+    <div class="row"><button type="button" data-action="home">Home</button>
+      <label>step <select name="step" aria-label="jog step (mm)">${STEPS_MM.map((s) => `<option ${s === 10 ? "selected" : ""}>${s}</option>`).join("")}</select> mm</label></div>
+    <div class="row jog">${jog}</div>
+    <div class="row">${mm("x")}${mm("y")}${mm("z")}<button type="button" data-action="goto">Go</button></div>
+    <div class="row"><select name="port" aria-label="port">${ports}</select>
+      <label><input name="psig" type="number" min="0" step="0.1" value="1" aria-label="set-point (psig)"> psig</label>
+      <button type="button" data-action="pressure">Set</button>
+      <button type="button" data-action="vent">Vent all</button>
+      <button type="button" data-action="prepare_jaws">Prepare jaws</button></div>
+    <p class="bringup-out" role="status"></p>
+  </fieldset>`;
+}
+
+function request(form, button) {
+  const value = (name) => Number(form.querySelector(`[name=${name}]`).value);
+  if (button.dataset.jog) {
+    return { action: "jog", axis: button.dataset.jog, step_mm: Number(button.dataset.sign) * value("step") };
+  }
+  const action = button.dataset.action;
+  if (action === "goto") {
+    if (["x", "y", "z"].some((n) => form.querySelector(`[name=${n}]`).value === "")) throw new Error("go to: enter x, y and z (mm)");
+    return { action, x_mm: value("x"), y_mm: value("y"), z_mm: value("z") };
+  }
+  if (action === "pressure") return { action, port: form.querySelector("[name=port]").value, psig: value("psig") };
+  return { action };
+}
+
+function outcomeHtml(out) {
+  const [x, y, z] = out.position_mm.map((v) => v.toFixed(3));
+  const p = out.pressures_psig;
+  return `<span class="position">position ${x}, ${y}, ${z} mm</span> · pressures muscle ${p.muscle.toFixed(2)},
+    jaws ${p.jaw1.toFixed(2)}, ${p.jaw2.toFixed(2)}, ${p.jaw3.toFixed(2)} psig<br>sent: <code>${out.sent.map(esc).join("</code>, <code>")}</code>`;
+}
+
+function wireControls(kind, form) {
+  const out = form.querySelector(".bringup-out");
+  form.addEventListener("click", async (event) => {
+    const button = event.target.closest("button");
+    if (!button) return;
+    const buttons = [...form.querySelectorAll("button")];
+    buttons.forEach((b) => { b.disabled = true; });
+    out.className = "bringup-out";
+    out.textContent = `${button.textContent}…`;
+    try {
+      const result = await send("POST", `/rig/${kind}/bringup`, request(form, button));
+      out.innerHTML = outcomeHtml(result);
+      ["x", "y", "z"].forEach((n, i) => { const input = form.querySelector(`[name=${n}]`); if (input.value === "") input.value = result.position_mm[i]; });
+    } catch (err) {
+      out.className = "bringup-out error";
+      out.textContent = `${err.status ?? ""} ${describe(err)}`;
+    } finally {
+      buttons.forEach((b) => { b.disabled = false; });
+    }
+  });
+}
+
+function rigBox(box, rig) {
+  let div = box.querySelector(`.rig[data-rig="${rig.kind}"]`);
+  if (!div) {
+    div = document.createElement("div");
+    div.className = "rig";
+    div.dataset.rig = rig.kind;
+    div.innerHTML = `<div class="status"></div>${rig.kind === "sim" ? "" : controlsHtml(rig.kind)}`;
+    if (rig.kind !== "sim") wireControls(rig.kind, div.querySelector(".bringup"));
+    box.append(div);
+  }
+  return div;
+}
+
 export async function renderRigPanel(box, rigs) {
   const statuses = await Promise.all(rigs.map((r) => api(`/rig/${r.kind}/status`)));
-  box.innerHTML = rigs.map((rig, i) => `<div class="rig" data-rig="${rig.kind}">${rigHtml(rig, statuses[i])}</div>`).join("");
+  rigs.forEach((rig, i) => { rigBox(box, rig).querySelector(".status").innerHTML = statusHtml(rig, statuses[i]); });
 }

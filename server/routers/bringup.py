@@ -1,0 +1,110 @@
+"""``POST /rig/{kind}/bringup``: the rig panel's bring-up controls, one per request.
+
+The control runs as a job of the rig's session and the request waits (bounded) for it: a
+rig that runs a trial or another job answers 409, a target or set-point outside a safety
+limit 422 naming the limit (nothing was sent), and the sim rig 409 (it has no devices).
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Body
+from pydantic import BaseModel, Field
+
+from server.bringup import PORTS, BringupJob, Control, next_job_id
+from server.deps import MUTATION, SupervisorDep
+from server.errors import BringupFailed, RigUnavailable
+from server.models import ErrorOut, RigName
+
+router = APIRouter(tags=["rig"])
+WAIT_S = 90.0
+"""A virtual rig is built (connect, home, prepare the jaws) per control; Z moves at 5 mm/s."""
+PortName = Literal["muscle", "jaw1", "jaw2", "jaw3"]
+Mm = Annotated[float, Field(allow_inf_nan=False, description="mm")]
+
+
+class Home(BaseModel):
+    action: Literal["home"]
+
+
+class Jog(BaseModel):
+    action: Literal["jog"]
+    axis: Literal["x", "y", "z"]
+    step_mm: Mm = Field(description="signed step along the Marlin axis")
+
+
+class GoTo(BaseModel):
+    action: Literal["goto"]
+    x_mm: Mm
+    y_mm: Mm
+    z_mm: Mm
+
+
+class SetPressure(BaseModel):
+    action: Literal["pressure"]
+    port: PortName
+    psig: float = Field(ge=0.0, allow_inf_nan=False, description="set-point; limits: driver")
+
+
+class Vent(BaseModel):
+    action: Literal["vent"]
+    ports: list[PortName] = Field(default_factory=lambda: list(PORTS), min_length=1)
+
+
+class PrepareJaws(BaseModel):
+    action: Literal["prepare_jaws"]
+
+
+BringupRequest = Annotated[
+    Home | Jog | GoTo | SetPressure | Vent | PrepareJaws, Field(discriminator="action")
+]
+
+
+class BringupOut(BaseModel):
+    rig: RigName
+    action: str
+    sent: list[str] = Field(description="what went to the gantry and the regulator, in order")
+    position_mm: list[float] = Field(description="gantry position afterwards (Marlin mm)")
+    position_m: list[float] = Field(description="the same in the controller frame (m)")
+    pressures_psig: dict[str, float] = Field(description="muscle, jaw1..3 read afterwards")
+
+
+def _control(body: Any) -> Control:
+    if isinstance(body, Jog):
+        step = {"x": (body.step_mm, 0.0, 0.0), "y": (0.0, body.step_mm, 0.0)}
+        return Control("jog", xyz_mm=step.get(body.axis, (0.0, 0.0, body.step_mm)))
+    if isinstance(body, GoTo):
+        return Control("goto", xyz_mm=(body.x_mm, body.y_mm, body.z_mm))
+    if isinstance(body, SetPressure):
+        return Control("pressure", ports=(body.port,), psig=body.psig)
+    if isinstance(body, Vent):
+        return Control("vent", ports=tuple(body.ports))
+    return Control(body.action)
+
+
+@router.post(
+    "/rig/{kind}/bringup",
+    dependencies=MUTATION,
+    responses={
+        409: {"model": ErrorOut, "description": "rig busy, sim rig, or the control failed"},
+        422: {"model": ErrorOut, "description": "outside a safety limit: nothing was sent"},
+    },
+)
+async def bringup(
+    kind: RigName, body: Annotated[BringupRequest, Body()], sup: SupervisorDep
+) -> BringupOut:
+    """Run one bring-up control on the virtual or hardware rig and report what it did."""
+    session = sup.session(kind)
+    if session.kind == "sim":
+        raise RigUnavailable("bring-up controls need the virtual or hardware rig")
+    session.admit(queue=False)
+    job, job_id = BringupJob(_control(body)), next_job_id()
+    session.enqueue(job_id, job)
+    result = asyncio.wrap_future(job.result)
+    done, _ = await asyncio.wait({result}, timeout=WAIT_S)
+    if not done:
+        session.abort(job_id, f"the control did not finish in {WAIT_S:g} s")
+        raise BringupFailed(f"the control did not finish in {WAIT_S:g} s; it was aborted")
+    return BringupOut.model_validate(result.result())
