@@ -59,8 +59,10 @@ class BringupJob:
         self.result: concurrent.futures.Future[dict[str, Any]] = concurrent.futures.Future()
 
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
+        """Run the control; the result is set once the rig is released (the job's end)."""
         rig = None
         clean = True
+        outcome: dict[str, Any] | ServerError
         try:
             _check(ctx)
             acquired = await provider.acquire(TaskSpec())
@@ -72,23 +74,27 @@ class BringupJob:
             _check(ctx)
             sent = await self._apply(rig)
             _check(ctx)
-            self.result.set_result(await _outcome(rig, provider.kind, self.control, sent))
+            outcome = await _outcome(rig, provider.kind, self.control, sent)
         except ServerError as exc:  # not a serial rig, or ended by e-stop / abort
             clean = False
-            self.result.set_exception(exc)
+            outcome = exc
         except SafetyLimitExceeded as exc:
             clean = True  # refused before sending: the rig is as it was
-            self.result.set_exception(BringupRefused(str(exc), action=self.control.action))
+            outcome = BringupRefused(str(exc), action=self.control.action)
         except (DeviceError, OSError) as exc:
             clean = False
             if rig is not None:
                 with contextlib.suppress(DeviceError):
                     await rig.stop()
             failure = f"{type(exc).__name__}: {exc}; the rig was made safe"
-            self.result.set_exception(BringupFailed(failure, action=self.control.action))
+            outcome = BringupFailed(failure, action=self.control.action)
         finally:
             if rig is not None:
                 await provider.release(rig, clean=clean)
+        if isinstance(outcome, ServerError):
+            self.result.set_exception(outcome)
+        else:
+            self.result.set_result(outcome)
 
     async def _apply(self, rig: HardwareRig) -> list[str]:
         c, gantry, regulator = self.control, rig.gantry, rig.regulator
@@ -136,7 +142,9 @@ def _frame(sent: SentFrame) -> str:
         for name, port in PORTS.items()
         if (psi := sent.setpoint(port)) is not None
     )
-    return f"regulator frame {sent.frame.hex(' ')}" + (f" (set-points: {setpoints})" if setpoints else "")
+    return f"regulator frame {sent.frame.hex(' ')}" + (
+        f" (set-points: {setpoints})" if setpoints else ""
+    )
 
 
 def _pressures(p: Pressures) -> dict[str, float]:

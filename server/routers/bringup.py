@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Body
 from pydantic import BaseModel, Field
 
-from server.bringup import PORTS, BringupJob, Control, next_job_id
+from server.bringup import BringupJob, Control, next_job_id
 from server.deps import MUTATION, SupervisorDep
 from server.errors import BringupFailed, RigUnavailable
 from server.models import ErrorOut, RigName
@@ -21,7 +21,9 @@ from server.models import ErrorOut, RigName
 router = APIRouter(tags=["rig"])
 WAIT_S = 90.0
 """A virtual rig is built (connect, home, prepare the jaws) per control; Z moves at 5 mm/s."""
+FREE_POLLS, FREE_POLL_S = 100, 0.01
 PortName = Literal["muscle", "jaw1", "jaw2", "jaw3"]
+ALL_PORTS: tuple[PortName, ...] = ("muscle", "jaw1", "jaw2", "jaw3")
 Mm = Annotated[float, Field(allow_inf_nan=False, description="mm")]
 
 
@@ -50,7 +52,7 @@ class SetPressure(BaseModel):
 
 class Vent(BaseModel):
     action: Literal["vent"]
-    ports: list[PortName] = Field(default_factory=lambda: list(PORTS), min_length=1)
+    ports: list[PortName] = Field(default_factory=lambda: list(ALL_PORTS), min_length=1)
 
 
 class PrepareJaws(BaseModel):
@@ -107,4 +109,9 @@ async def bringup(
     if not done:
         session.abort(job_id, f"the control did not finish in {WAIT_S:g} s")
         raise BringupFailed(f"the control did not finish in {WAIT_S:g} s; it was aborted")
-    return BringupOut.model_validate(result.result())
+    out = BringupOut.model_validate(result.result())
+    for _ in range(FREE_POLLS):  # the session frees the rig just after the job's end
+        if session.state()[0] != job_id:
+            break
+        await asyncio.sleep(FREE_POLL_S)
+    return out

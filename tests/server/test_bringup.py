@@ -4,7 +4,6 @@ to the virtual firmwares, move the gantry and set pressures; limits refuse befor
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 
 import httpx
 import pytest
@@ -21,7 +20,7 @@ def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
     db = tmp_path_factory.mktemp("bringup") / "log.sqlite"
     server = ServerProcess(db, "--rig", "virtual", "--token", TOKEN).start()
     try:
-        with server.client(headers=AUTH, timeout=120.0) as c:
+        with httpx.Client(base_url=server.url, headers=AUTH, timeout=120.0) as c:
             yield c
     finally:
         server.stop()
@@ -77,7 +76,7 @@ def test_a_target_beyond_a_limit_is_422_naming_it_and_nothing_is_sent(
 ) -> None:
     refused = bringup(client, body)
     assert refused.status_code == 422, refused.text
-    assert refused.json()["code"] == "bringup_refused"
+    assert refused.json()["error"] == "bringup_refused"
     assert limit in refused.json()["message"] and "nothing was sent" in refused.json()["message"]
 
 
@@ -93,7 +92,7 @@ def test_refusals_sim_rig_token_and_running_trial(client: httpx.Client) -> None:
     try:
         wait_status(client, trial_id, {"running"})
         busy = bringup(client, {"action": "jog", "axis": "y", "step_mm": 1.0})
-        assert busy.status_code == 409 and busy.json()["code"] == "rig_busy"
+        assert busy.status_code == 409 and busy.json()["error"] == "rig_busy"
     finally:
         client.post(f"/trials/{trial_id}/abort")
     wait_status(client, trial_id, {"aborted", "failed", "succeeded"})
