@@ -30,3 +30,20 @@ def browser() -> Iterator[Any]:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+@pytest.fixture
+def virtual_rig_panel(browser: Any, tmp_path: Path) -> Iterator[tuple[Any, Any]]:
+    """A server with the virtual rig, a 1280x800 page on it with the rig panel open, and
+    that panel's virtual-rig box: ``(page, box)``."""
+    from harness.server_process import ServerProcess
+
+    server = ServerProcess(tmp_path / "log.sqlite", "--rig", "virtual").start()
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    try:
+        page.goto(server.url)
+        page.click("#rig-box summary")
+        yield page, page.locator("#rig-panel .rig[data-rig=virtual]")
+    finally:
+        page.close()
+        server.stop()

@@ -8,8 +8,6 @@ from typing import Any
 
 import pytest
 
-from harness.server_process import ServerProcess
-
 pytestmark = pytest.mark.slow
 POSITION = re.compile(r"position ([\d.]+), ([\d.]+), ([\d.]+) mm")
 
@@ -22,37 +20,29 @@ def position(text: str) -> tuple[float, float, float]:
 
 
 def test_jog_from_the_rig_panel_reads_the_new_position_and_a_refusal_names_the_limit(
-    browser: Any, tmp_path: Path
+    virtual_rig_panel: tuple[Any, Any], tmp_path: Path
 ) -> None:
     from playwright.sync_api import expect
 
-    server = ServerProcess(tmp_path / "log.sqlite", "--rig", "virtual").start()
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    try:
-        page.goto(server.url)
-        page.click("#rig-box summary")
-        virtual = page.locator("#rig-panel .rig[data-rig=virtual]")
-        expect(page.locator("#rig-panel .rig[data-rig=sim] .bringup")).to_have_count(0)
-        out = virtual.locator(".bringup-out")
+    page, virtual = virtual_rig_panel
+    expect(page.locator("#rig-panel .rig[data-rig=sim] .bringup")).to_have_count(0)
+    out = virtual.locator(".bringup-out")
 
-        virtual.get_by_role("button", name="Home").click()
-        expect(out).to_contain_text("sent: G28", timeout=60_000)
-        x0, y0, z0 = position(out.inner_text())
+    virtual.get_by_role("button", name="Home").click()
+    expect(out).to_contain_text("sent: G28", timeout=60_000)
+    x0, y0, z0 = position(out.inner_text())
 
-        virtual.locator("select[name=step]").select_option("1")
-        virtual.get_by_role("button", name="jog y +").click()
-        expect(out).to_contain_text("sent: G1 X", timeout=60_000)
-        assert position(out.inner_text()) == pytest.approx((x0, y0 + 1.0, z0), abs=0.01)
-        page.wait_for_timeout(2500)  # a header refresh keeps the controls and their answer
-        expect(out).to_contain_text("sent: G1 X")
-        page.screenshot(path=str(tmp_path / "rig-panel-bringup.png"))
+    virtual.locator("select[name=step]").select_option("1")
+    virtual.get_by_role("button", name="jog y +").click()
+    expect(out).to_contain_text("sent: G1 X", timeout=60_000)
+    assert position(out.inner_text()) == pytest.approx((x0, y0 + 1.0, z0), abs=0.01)
+    page.wait_for_timeout(2500)  # a header refresh keeps the controls and their answer
+    expect(out).to_contain_text("sent: G1 X")
+    virtual.screenshot(path=str(tmp_path / "rig-panel-bringup.png"))
 
-        virtual.locator("select[name=port]").select_option("muscle")
-        virtual.locator("input[name=psig]").fill("20")
-        virtual.get_by_role("button", name="Set").click()
-        expect(out).to_have_class(re.compile("error"), timeout=60_000)
-        expect(out).to_contain_text("422")
-        expect(out).to_contain_text("outside 0..12.0 psig; nothing was sent")
-    finally:
-        page.close()
-        server.stop()
+    virtual.locator("select[name=port]").select_option("muscle")
+    virtual.locator("input[name=psig]").fill("20")
+    virtual.get_by_role("button", name="Set").click()
+    expect(out).to_have_class(re.compile("error"), timeout=60_000)
+    expect(out).to_contain_text("422")
+    expect(out).to_contain_text("outside 0..12.0 psig; nothing was sent")

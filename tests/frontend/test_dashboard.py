@@ -242,33 +242,25 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
 
 
 def test_rig_panel_shows_the_virtual_rigs_devices_pressures_and_estop(
-    browser: Any, tmp_path: Path
+    virtual_rig_panel: tuple[Any, Any], tmp_path: Path
 ) -> None:
     from playwright.sync_api import expect
 
-    server = ServerProcess(tmp_path / "log.sqlite", "--rig", "virtual").start()
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    try:
-        page.goto(server.url)
-        page.click("#rig-box summary")
-        virtual = page.locator("#rig-panel .rig[data-rig=virtual]")
-        expect(virtual).to_contain_text("devices open per trial")
-        expect(virtual).to_contain_text("no events")
-        page.select_option("select[name=rig]", "virtual")
-        page.click("#start")
-        expect(virtual).to_contain_text("running trial 1", timeout=30_000)
-        expect(virtual.locator(".devices li")).to_have_count(2)
-        expect(virtual.locator(".devices")).to_contain_text("gantry")
-        expect(virtual.locator(".devices")).to_contain_text("regulator")
-        expect(virtual.locator(".devices")).not_to_contain_text("not connected")
-        expect(virtual.locator(".pressures")).to_contain_text("psig (t = ", timeout=10_000)
-        first = virtual.locator(".pressures").inner_text()
-        expect(virtual.locator(".pressures")).not_to_have_text(first, timeout=10_000)
-        page.screenshot(path=str(tmp_path / "rig-panel.png"))
-        page.click("#estop")
-        expect(page.locator("#notice")).to_contain_text("aborted trials: [1]")
-        expect(virtual.locator(".events li").first).to_contain_text("estop (trial 1)")
-        expect(virtual).to_contain_text("idle")
-    finally:
-        page.close()
-        server.stop()
+    page, virtual = virtual_rig_panel
+    expect(virtual).to_contain_text("devices open per trial")
+    expect(virtual).to_contain_text("no events")
+    page.select_option("select[name=rig]", "virtual")
+    page.click("#start")
+    expect(virtual).to_contain_text("running trial 1", timeout=30_000)
+    expect(virtual.locator(".devices li")).to_have_count(2)
+    expect(virtual.locator(".devices")).to_contain_text("gantry")
+    expect(virtual.locator(".devices")).to_contain_text("regulator")
+    expect(virtual.locator(".devices")).not_to_contain_text("not connected")
+    expect(virtual.locator(".pressures")).to_contain_text("psig (t = ", timeout=10_000)
+    first = virtual.locator(".pressures").inner_text()
+    expect(virtual.locator(".pressures")).not_to_have_text(first, timeout=10_000)
+    page.screenshot(path=str(tmp_path / "rig-panel.png"))
+    page.click("#estop")
+    expect(page.locator("#notice")).to_contain_text("aborted trials: [1]")
+    expect(virtual.locator(".events li").first).to_contain_text("estop (trial 1)")
+    expect(virtual).to_contain_text("idle")
