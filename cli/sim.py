@@ -10,12 +10,13 @@ import json
 import sys
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import typer
 
 if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
+    from sim.rig import ForceSensing
 
 Triple = tuple[float, float, float]
 
@@ -76,12 +77,16 @@ def _sweep(
     modes: list[GraspMode],
     harm: tuple[float | None, float | None],
     plot: Path | None,
+    force_sensing: ForceSensing,
 ) -> None:
     """One sweep per mode on the same tasks; JSON: the summary (several modes: by name)."""
     from experiments.sweep import run_sweep
 
     results = {
-        m.name: run_sweep(n, seed=seed, workers=workers, grasp_mode=m, harm=harm) for m in modes
+        m.name: run_sweep(
+            n, seed=seed, workers=workers, grasp_mode=m, harm=harm, force_sensing=force_sensing
+        )
+        for m in modes
     }
     summaries = {name: r.summary() for name, r in results.items()}
     if plot is not None:
@@ -184,10 +189,20 @@ def sim(
         bool,
         typer.Option("--compare-modes", help="with --sweep: every grasp mode on the same tasks"),
     ] = False,
+    force_sensing: Annotated[
+        str,
+        typer.Option(
+            "--force-sensing",
+            help="jaw forces the controller reads: contact (simulated) or proxy (as the hardware)",
+        ),
+    ] = "contact",
 ) -> None:
     """Run the paper's pick-and-place task (or any object/target) in PyBullet with the SNS."""
     from sim.errors import TaskError
 
+    if force_sensing not in ("contact", "proxy"):
+        _fail(f"--force-sensing must be contact or proxy, got {force_sensing!r}")
+    sensing = cast("ForceSensing", force_sensing)
     mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
     harm = _harm(crush_force, yield_force)
     if compare_modes and sweep is None:
@@ -196,7 +211,7 @@ def sim(
         from controllers.grasp_modes import GRASP_MODES
 
         modes = [replace(mode, name=name) for name in GRASP_MODES] if compare_modes else [mode]
-        _sweep(sweep, seed, workers, as_json, modes, harm, plot)
+        _sweep(sweep, seed, workers, as_json, modes, harm, plot, sensing)
         return
     import asyncio
 
@@ -229,7 +244,7 @@ def sim(
     controller = GrasperController.load(grasp_mode=mode)
 
     async def episode() -> Any:
-        rig = SimRig(task, gui=gui)
+        rig = SimRig(task, gui=gui, force_sensing=sensing)
         try:
             return await run_episode(rig, controller, task, max_time_s=max_time)
         finally:

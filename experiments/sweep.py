@@ -18,6 +18,7 @@ from sim.sweep import NO_HARM, Harm
 
 if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
+    from sim.rig import ForceSensing
 
 
 @dataclass(slots=True)
@@ -64,14 +65,17 @@ def run_sweep(
     workers: int = 2,
     grasp_mode: GraspMode | None = None,
     harm: Harm = NO_HARM,
+    force_sensing: ForceSensing = "contact",
 ) -> SweepResult:
     """Run ``n`` random episodes on ``workers`` local processes in ``grasp_mode``, every
-    object made fragile or deformable by ``harm``; episodes in index order."""
+    object made fragile or deformable by ``harm``, the controller reading the jaw forces
+    ``force_sensing`` gives; episodes in index order."""
     config = ExperimentConfig.from_dict({"episodes": n, "seed": seed})
     engine = make_engine("local", workers)
     records: list[dict[str, Any]] = []
     start = time.perf_counter()
-    engine.run(jobs_for(config, grasp_mode=grasp_mode, harm=harm), records.append, lambda: False)
+    jobs = jobs_for(config, grasp_mode=grasp_mode, harm=harm, force_sensing=force_sensing)
+    engine.run(jobs, records.append, lambda: False)
     records.sort(key=lambda r: r["index"])
     mode = {"name": "original"} if grasp_mode is None else grasp_mode.to_dict()
     result = SweepResult(records, time.perf_counter() - start, workers, grasp_mode=mode)

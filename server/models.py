@@ -67,6 +67,11 @@ class TrialOptions(Strict):
     pneumatics: bool = Field(
         True, strict=True, description="sim: pneumatic lag model of the muscle"
     )
+    force_sensing: Literal["contact", "proxy"] | None = Field(
+        None,
+        description="sim: the jaw force the controller reads, the simulated contact force"
+        " (default) or the hardware's pressure proxy; the other rigs always read the proxy",
+    )
     max_duration_s: float = Field(
         120.0,
         gt=0.0,
@@ -112,7 +117,8 @@ class TrialRequest(Strict):
 
 
 class PhaseSpanOut(BaseModel):
-    phase: int
+    phase: int = Field(description="1..9")
+    roman: str | None = Field(None, description="I..IX (absent in logs of older versions)")
     name: str
     start_t: float
     end_t: float

@@ -7,6 +7,11 @@ and e-stopped exactly like trials.
 State changes happen under ``_lock`` because the API (server loop) and the control loop
 (rig thread) both touch them. A trial is admitted or refused synchronously, before its
 row is written, so a refused request leaves nothing behind.
+
+Every wait on the rig is bounded, so that neither the e-stop's reply nor the server's
+shutdown waits on a hung device: making the rig safe gets ``MAKE_SAFE_WAIT_S``, the end of
+the running trial ``ESTOP_TRIAL_WAIT_S`` (e-stop; the trial still ends by itself, aborted,
+within its own step deadline) or ``SHUTDOWN_WAIT_S`` (shutdown).
 """
 
 from __future__ import annotations
@@ -17,16 +22,28 @@ import logging
 import threading
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 from devices.errors import DeviceError
+from devices.hardware_rig import HardwareRig
 from devices.rig import RigDescription
 from server.errors import RigBusy, RigUnavailable
 from server.rig_loop import RigLoop
 from server.rig_providers import RigProvider
 from server.trial_store import TrialStore
 
+T = TypeVar("T")
 log = logging.getLogger(__name__)
+
+MAKE_SAFE_WAIT_S = 3.0
+ESTOP_TRIAL_WAIT_S = 3.0
+SHUTDOWN_WAIT_S = 5.0
+
+
+async def _bounded(future: asyncio.Future[T], timeout_s: float) -> bool:
+    """Wait up to ``timeout_s`` for ``future`` (never cancelling it); True when it is done."""
+    done, _ = await asyncio.wait({future}, timeout=timeout_s)
+    return bool(done)
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,6 +65,26 @@ class JobContext:
 class RigJob(Protocol):
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
         """Run on the rig's loop; record its own outcome; never raise for rig faults."""
+
+
+RECONNECT_JOB_ID = 0
+"""The session id of a reconnect (trials are positive, calibration runs negative)."""
+
+
+class ReconnectJob:
+    """Reopen a persistent rig (after a fault, or a failed start-up) as a job of its session,
+    so that it never overlaps a trial; ``result`` tells the caller how it went."""
+
+    def __init__(self) -> None:
+        self.result: concurrent.futures.Future[None] = concurrent.futures.Future()
+
+    async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
+        try:
+            await provider.open()
+        except (DeviceError, OSError) as exc:
+            self.result.set_exception(exc)
+        else:
+            self.result.set_result(None)
 
 
 @dataclass(eq=False)
@@ -79,6 +116,13 @@ class RigSession:
     @property
     def connected(self) -> bool:
         return self.provider.connected
+
+    @property
+    def failure(self) -> str | None:
+        """Why the live hardware rig went safe, until it is reconnected."""
+        rig = self.provider.current
+        error = rig.failure if isinstance(rig, HardwareRig) else None
+        return None if error is None else f"{type(error).__name__}: {error}"
 
     async def start(self) -> None:
         """Open a persistent rig (virtual, hardware); a failure is kept, not raised."""
@@ -172,15 +216,15 @@ class RigSession:
         for trial in queued:
             self.store.finish(trial.trial_id, "aborted", reason, None)
             trial.done.set_result(None)
-        failure: str | None = None
-        try:
-            await self.loop.run(self.provider.make_safe())
-        except (DeviceError, OSError) as exc:
-            failure = f"{type(exc).__name__}: {exc}"
-            self.last_error = failure
-            log.error("e-stop of rig %s failed: %s", self.kind, failure)
-        if active is not None:
-            await asyncio.wrap_future(active.done)
+        failure = await self._make_safe()
+        if active is not None and not await _bounded(
+            asyncio.wrap_future(active.done), ESTOP_TRIAL_WAIT_S
+        ):
+            log.error(
+                "trial %d is still ending %.0f s after the e-stop",
+                active.trial_id,
+                ESTOP_TRIAL_WAIT_S,
+            )
         # Jobs that are not trials (calibration sweeps) have negative ids: no trial row.
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
         ids = [i for i in ids if i > 0]
@@ -188,6 +232,21 @@ class RigSession:
         trial_id = active.trial_id if active and active.trial_id > 0 else None
         self.store.record_event(self.kind, "estop", trial_id, detail)
         return sorted(ids), failure
+
+    async def _make_safe(self) -> str | None:
+        """Run the provider's stop on the rig loop, bounded; return why it failed, if it did."""
+        safe = asyncio.wrap_future(self.loop.submit(self.provider.make_safe()))
+        failure: str | None = None
+        if not await _bounded(safe, MAKE_SAFE_WAIT_S):
+            failure = f"the rig did not confirm it was safe within {MAKE_SAFE_WAIT_S:.0f} s"
+        elif (exc := safe.exception()) is not None:
+            if not isinstance(exc, DeviceError | OSError):
+                raise exc
+            failure = f"{type(exc).__name__}: {exc}"
+        if failure is not None:
+            self.last_error = failure
+            log.error("e-stop of rig %s failed: %s", self.kind, failure)
+        return failure
 
     async def close(self, reason: str) -> None:
         """Stop the running trial (it ends ``interrupted``), make the rig safe, end the thread."""
@@ -200,9 +259,16 @@ class RigSession:
             self.store.finish(trial.trial_id, "interrupted", reason, None)
         if active is not None:
             self._signal_abort(active, reason, "interrupted")
-            await asyncio.wrap_future(active.done)
-        try:
-            await self.loop.run(self.provider.close())
-        except (DeviceError, OSError) as exc:
+            if not await _bounded(asyncio.wrap_future(active.done), SHUTDOWN_WAIT_S):
+                log.error(
+                    "trial %d did not end within %.0f s of the shutdown",
+                    active.trial_id,
+                    SHUTDOWN_WAIT_S,
+                )
+                await self._make_safe()
+        closing = asyncio.wrap_future(self.loop.submit(self.provider.close()))
+        if not await _bounded(closing, SHUTDOWN_WAIT_S):
+            log.error("closing rig %s did not finish within %.0f s", self.kind, SHUTDOWN_WAIT_S)
+        elif (exc := closing.exception()) is not None:
             log.error("closing rig %s: %s", self.kind, exc)
-        self.loop.stop()
+        self.loop.stop(timeout=SHUTDOWN_WAIT_S)

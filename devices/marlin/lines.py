@@ -8,7 +8,7 @@ the XOR of every byte before ``*`` (SPEC section 5).
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 Vec3 = tuple[float, float, float]
 
@@ -40,6 +40,11 @@ class LineDecoder:
         self._buffer = bytearray()
         self._overflowed = False
         self.discarded_lines = 0
+
+    @property
+    def pending(self) -> bool:
+        """True while part of a line has arrived and its newline has not."""
+        return bool(self._buffer.strip())
 
     def feed(self, data: bytes) -> list[str]:
         self._buffer.extend(data)
@@ -77,11 +82,13 @@ def clean_line(text: str) -> str:
 
 @dataclass(frozen=True, slots=True)
 class Ok:
-    """``ok``, optionally with ADVANCED_OK fields ``N<line> P<planner free> B<buffer free>``."""
+    """``ok``, optionally with ADVANCED_OK fields ``N<line> P<planner free> B<buffer free>``
+    and any other text after it (temperatures, or M114's position in some firmwares)."""
 
     line_number: int | None = None
     planner_free: int | None = None
     buffer_free: int | None = None
+    text: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,6 +117,13 @@ class FirmwareError:
 
 
 @dataclass(frozen=True, slots=True)
+class Garbled:
+    """A line that starts like a halt or error (``!!``) but is not of that form: noise."""
+
+    line: str
+
+
+@dataclass(frozen=True, slots=True)
 class Chatter:
     """Unsolicited output the host ignores: ``echo:`` lines, temperatures, ``//action:``."""
 
@@ -123,30 +137,40 @@ class Data:
     line: str
 
 
-MarlinEvent = Ok | ResendRequest | Busy | BoardStarted | Halted | FirmwareError | Chatter | Data
+MarlinEvent = (
+    Ok | ResendRequest | Busy | BoardStarted | Halted | FirmwareError | Garbled | Chatter | Data
+)
 
 _RESEND = re.compile(r"^(?:Resend:\s*|rs\s+N?)(\d+)", re.IGNORECASE)
 _OK_FIELD = re.compile(r"\b([NPB])(\d+)\b")
 _TEMPERATURE = re.compile(r"^(?:T\d?|B):\s*-?\d")
+_HALT_WORDS = r"(?:printer\s+)?(?:halted|killed|kill\(\)|kill\s+called)"
+_HALT_ERROR = re.compile(rf"^Error:\s*{_HALT_WORDS}[\w .,:;()!'-]*$", re.IGNORECASE)
+_HALT_BANG = re.compile(rf"^!!\s*{_HALT_WORDS}[\w .,:;()!'-]*$", re.IGNORECASE)
+_ERROR_TEXT = re.compile(r"^Error:[\w .,:;()!'\"+*/=<>#-]*$")
+"""Marlin's error lines are words, numbers and punctuation; anything else is noise."""
 
 
 def classify(line: str) -> MarlinEvent:
     if line == "ok" or line.startswith("ok "):
         fields = {k: int(v) for k, v in _OK_FIELD.findall(line[2:])}
-        return Ok(fields.get("N"), fields.get("P"), fields.get("B"))
+        return Ok(fields.get("N"), fields.get("P"), fields.get("B"), line[2:].strip())
     match = _RESEND.match(line)
     if match:
         return ResendRequest(int(match.group(1)))
     if line == "start":
         return BoardStarted()
+    if line == "wait":
+        return Chatter(line)  # some firmwares print it while idle
     lowered = line.lower()
     if "busy:" in lowered and (lowered.startswith("echo:busy") or lowered.startswith("busy")):
         return Busy(line.split("busy:", 1)[1].strip())
-    if line.startswith("Error:") or line.startswith("!!"):
-        message = line.removeprefix("Error:").removeprefix("!!").strip()
-        if "halted" in lowered or "kill" in lowered or line.startswith("!!"):
-            return Halted(message)
-        return FirmwareError(message)
+    if _HALT_ERROR.match(line) or _HALT_BANG.match(line):
+        return Halted(line.removeprefix("Error:").removeprefix("!!").strip())
+    if line.startswith("!!") or (line.startswith("Error:") and not _ERROR_TEXT.match(line)):
+        return Garbled(line)
+    if line.startswith("Error:"):
+        return FirmwareError(line.removeprefix("Error:").strip())
     if line.startswith("echo:") or line.startswith("//") or _TEMPERATURE.match(line):
         return Chatter(line)
     return Data(line)
@@ -167,11 +191,13 @@ def parse_position(lines: tuple[str, ...] | list[str]) -> Vec3 | None:
     return None
 
 
-def format_position(target: Vec3, counts: tuple[int, int, int]) -> str:
-    """M114's reply line exactly as SPEC section 5 shows it."""
+def format_position(
+    target: Vec3, counts: tuple[int, int, int], count_form: str = "Count X: {x} Y:{y} Z:{z}"
+) -> str:
+    """M114's reply line: the commanded target, then the stepper counts in ``count_form``."""
     x, y, z = target
     cx, cy, cz = counts
-    return f"X:{x:.2f} Y:{y:.2f} Z:{z:.2f} E:0.00 Count X: {cx} Y:{cy} Z:{cz}"
+    return f"X:{x:.2f} Y:{y:.2f} Z:{z:.2f} E:0.00 " + count_form.format(x=cx, y=cy, z=cz)
 
 
 def parse_capabilities(lines: tuple[str, ...] | list[str]) -> tuple[str, dict[str, bool]]:

@@ -3,16 +3,20 @@
 It speaks the binary frames of SPEC section 6: a ready text frame when the host opens the
 port, then one pressure frame after every valid command. Each port's air follows a
 first-order response toward what its valves connect it to (supply, vacuum, atmosphere or
-the set-point); a held port keeps its air. A jaw's reported pressure is its air pressure
-plus the rise its contact force causes, through the inverse of the force proxy
-(``ForceProxy.pressure_for`` with the held air as baseline), plus seeded sensor noise.
+the set-point); a held port keeps its air. A jaw's reported pressure is the cavity
+pressure the world models for its air (``VirtualWorld.jaw_pressures``: the simulation
+compresses the closed cavity); a world that models no cavity gives the air pressure plus
+the rise its contact force causes through the inverse of the force proxy
+(``ForceProxy.pressure_for`` with the held air as baseline). Seeded sensor noise is added.
 
 Action START (3) is not specified beyond its name; here it resumes tracking the port's last
 set-point.
 
 Faults (``faults.inject(name, value)``): counted ``garbage`` (noise before the next
 replies), ``partial`` (the next replies are cut short), ``disconnect``; persistent
-``stuck_valve``, ``leak``, ``sensor_dropout`` whose value is a port name or number.
+``stuck_valve``, ``leak``, ``sensor_dropout``, ``over_pressure`` (the port reads
+``over_pressure_psig`` whatever its air) whose value is a port name or number, and
+``silent`` (no more replies; commands are still executed).
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ class VirtualRegulatorSettings:
     noise_psig: float = 0.004
     leak_tau_s: float = 2.0
     latency_s: float = 0.004
+    over_pressure_psig: float = 20.0
     banner: str = "SoftGrasperController ready"
     force_proxy: ForceProxy = field(default_factory=ForceProxy)
     seed: int = 0
@@ -74,7 +79,7 @@ class VirtualRegulator:
         self.endpoint = PtyEndpoint()
         self.faults = FaultSwitches(
             counted=("garbage", "partial", "disconnect"),
-            persistent=("stuck_valve", "leak", "sensor_dropout"),
+            persistent=("stuck_valve", "leak", "sensor_dropout", "over_pressure", "silent"),
         )
         self.executed: list[ExecutedFrame] = []
         self._rng = random.Random(self.settings.seed)
@@ -170,18 +175,28 @@ class VirtualRegulator:
 
     def _reported(self) -> tuple[float, float, float, float]:
         s = self.settings
-        forces = self.world.jaw_forces() if self.world is not None else (0.0, 0.0, 0.0)
+        j1, j2, j3 = (self._ports[jaw].pressure for jaw in JAWS)
+        air = (j1, j2, j3)
+        cavity = self.world.jaw_pressures(air) if self.world is not None else None
         values = [self._ports[Port.MUSCLE].pressure]
-        for jaw, force in zip(JAWS, forces, strict=True):
-            proxy = replace(s.force_proxy, baseline_psig=self._ports[jaw].pressure)
-            values.append(proxy.pressure_for(force))
+        if cavity is not None:
+            values.extend(cavity)
+        else:
+            forces = self.world.jaw_forces() if self.world is not None else (0.0, 0.0, 0.0)
+            for held, force in zip(air, forces, strict=True):
+                values.append(replace(s.force_proxy, baseline_psig=held).pressure_for(force))
         noisy = [v + self._rng.gauss(0.0, s.noise_psig) for v in values]
         dropout = self._faulty_port("sensor_dropout")
         if dropout is not None:
             noisy[dropout] = math.nan
+        high = self._faulty_port("over_pressure")
+        if high is not None:
+            noisy[high] = s.over_pressure_psig
         return (noisy[0], noisy[1], noisy[2], noisy[3])
 
     def _reply(self) -> None:
+        if self.faults.get("silent"):
+            return
         frame = encode_pressures(self._reported())
         if self.faults.take("partial"):
             frame = frame[: self._rng.randint(3, len(frame) - 1)]
