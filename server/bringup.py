@@ -75,6 +75,7 @@ class BringupJob:
             sent = await self._apply(rig)
             _check(ctx)
             outcome = await _outcome(rig, provider.kind, self.control, sent)
+            _check(ctx)  # an e-stop during the move: the control ended, not finished
         except ServerError as exc:  # not a serial rig, or ended by e-stop / abort
             clean = False
             outcome = exc

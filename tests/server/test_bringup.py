@@ -3,7 +3,9 @@ to the virtual firmwares, move the gantry and set pressures; limits refuse befor
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 import pytest
@@ -97,3 +99,23 @@ def test_refusals_sim_rig_token_and_running_trial(client: httpx.Client) -> None:
         client.post(f"/trials/{trial_id}/abort")
     wait_status(client, trial_id, {"aborted", "failed", "succeeded"})
     assert bringup(client, {"action": "home"}).status_code == 200
+
+
+def test_estop_ends_a_running_control(client: httpx.Client) -> None:
+    """A 60 mm Z move (12 s at the 5 mm/s Z limit) is ended by e-stop within seconds."""
+    x0, y0, z0 = bringup(client, {"action": "home"}).json()["position_mm"]
+    with ThreadPoolExecutor(1) as pool:
+        move = pool.submit(
+            bringup, client, {"action": "goto", "x_mm": x0, "y_mm": y0, "z_mm": z0 + 60}
+        )
+        deadline = time.monotonic() + 30.0
+        while client.get("/rig/virtual/status").json()["running_trial_id"] is None:
+            assert time.monotonic() < deadline and not move.done(), "the control never started"
+            time.sleep(0.05)
+        time.sleep(3.0)  # connect, home and jaw preparation of the per-control rig
+        started = time.monotonic()
+        assert client.post("/rig/estop", params={"rig": "virtual"}).status_code == 200
+        ended = move.result(timeout=30.0)
+    assert ended.status_code == 409, ended.text
+    assert ended.json()["error"] == "bringup_failed"
+    assert time.monotonic() - started < 8.0
