@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from cli import calibrate, devices, experiment
+from cli import calibrate, controllers, devices, experiment
 from cli.serve import serve
 from cli.sim import sim
 from cli.train import train
@@ -26,3 +26,4 @@ app.command()(train)
 devices.register(app)
 app.add_typer(calibrate.app, name="calibrate")
 app.add_typer(experiment.app, name="experiment")
+controllers.register(app)

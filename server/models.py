@@ -106,6 +106,9 @@ class TrialRequest(Strict):
     object_position: Vec3 = Field(PAPER_OBJECT_POSITION, description="object centre, metres")
     target_position: Vec3 = Field(PAPER_TARGET_POSITION, description="target centre, metres")
     seed: int = Field(0, ge=0, le=2**31 - 1, strict=True)
+    controller: str = Field(
+        "grasper", max_length=200, description="controller version (grasper controllers list)"
+    )
     grasp_mode: GraspModeName = Field("original", description="the SNS circuit that grasps")
     realtime: bool = Field(
         True, strict=True, description="sim only: false runs as fast as possible"
