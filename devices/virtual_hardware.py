@@ -9,7 +9,8 @@ Use it as a context manager or with ``start``/``stop``::
     with VirtualHardware() as hw:
         rig = HardwareRig.from_ports(hw.ports.gantry, hw.ports.regulator, kind="virtual")
 
-``inject("gantry.drop_ok=2")`` arms a fault at run time (``FAULTS`` lists them all).
+``inject("gantry.drop_ok=2")`` arms a fault at run time (each twin's ``faults.names``
+lists its own).
 """
 
 from __future__ import annotations
@@ -26,29 +27,6 @@ from devices.regulator.protocol import port_of
 from devices.regulator.virtual import VirtualRegulator, VirtualRegulatorSettings
 from devices.world import EmptyWorld, VirtualWorld
 
-FAULTS = {
-    "gantry": (
-        "drop_ok",
-        "resend",
-        "garbage",
-        "busy_stall",
-        "board_reset",
-        "disconnect",
-        "silent",
-        "busy_forever",
-        "drip",
-    ),
-    "regulator": (
-        "garbage",
-        "partial",
-        "disconnect",
-        "stuck_valve",
-        "leak",
-        "sensor_dropout",
-        "over_pressure",
-        "silent",
-    ),
-}
 PORT_FAULTS = ("stuck_valve", "leak", "sensor_dropout", "over_pressure")
 """Persistent faults whose value names a regulator port (``regulator.leak=jaw2``)."""
 FLAG_FAULTS = ("silent", "busy_forever")
@@ -130,15 +108,16 @@ class VirtualHardware:
             return
         name, _, value = spec.partition("=")
         device, _, fault = name.partition(".")
-        if device not in FAULTS:
+        twins = {"gantry": self.gantry.faults, "regulator": self.regulator.faults}
+        if device not in twins:
             raise ConfigurationError(f"unknown device {device!r} in fault {spec!r}")
-        switches = self.gantry.faults if device == "gantry" else self.regulator.faults
+        switches = twins[device]
         if fault == "clear":
             switches.clear()
             return
-        if fault not in FAULTS[device]:
+        if fault not in switches.names:
             raise ConfigurationError(
-                f"unknown fault {fault!r} for {device}; known: {', '.join(FAULTS[device])}"
+                f"unknown fault {fault!r} for {device}; known: {', '.join(switches.names)}"
             )
         if fault in FLAG_FAULTS:
             if value:
