@@ -6,6 +6,13 @@ form ``P = c6 dr^6 + ... + c1 dr`` (no constant) is fitted by ordinary least squ
 valid range ends where the polynomial stops increasing (or at the largest measured dr).
 The monotone alternative maps pressure to contraction directly: an isotonic regression of
 dr on P, interpolated by a PCHIP spline (monotone between its knots).
+
+A sweep that goes on past the muscle's travel (the paper swept to 12 psig; its muscle
+travels 19 mm, reached at about 9.5 psig) ends in steps that contract no further: a
+pressure rising at one contraction, which no P(dr) can follow. Those steps (the trailing
+steps whose contractions lie within ``TRAVEL_TOLERANCE_MM`` of each other, but the first,
+when they span at least ``TRAVEL_SPAN_PSIG``) are left out of the polynomial, with a
+warning; they stay in the data, the monotone fit and the plots.
 """
 
 from __future__ import annotations
@@ -27,6 +34,8 @@ NAMES = tuple(f"c{k}" for k in range(1, DEGREE + 1))
 FORM = "P = c6 dr^6 + c5 dr^5 + c4 dr^4 + c3 dr^3 + c2 dr^2 + c1 dr"
 RANGE_MARGIN = 1e-6
 CURVE_POINTS = 60
+TRAVEL_TOLERANCE_MM = 0.4
+TRAVEL_SPAN_PSIG = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,6 +48,8 @@ class MuscleFit:
     warnings: tuple[str, ...]
     monotone_rmse_mm: float
     monotone_r_squared: float
+    in_fit: np.ndarray
+    """Per step: used by the polynomial (False: beyond the muscle's travel)."""
 
     @property
     def coefficients(self) -> tuple[float, ...]:
@@ -84,6 +95,7 @@ class MuscleFit:
                 "pressure_psig": self.pressure_psig.tolist(),
                 "contraction_mm": self.contraction_mm.tolist(),
                 "readings": self.readings_per_step.tolist(),
+                "in_fit": self.in_fit.tolist(),
                 "residuals_psig": (
                     self.pressure_psig - self.pressure(self.contraction_mm)
                 ).tolist(),
@@ -114,21 +126,39 @@ def _valid_max(estimates: np.ndarray, dr_max: float) -> float:
     return top - RANGE_MARGIN * max(1.0, top)
 
 
+def _within_travel(levels: np.ndarray, dr: np.ndarray) -> np.ndarray:
+    """Steps the polynomial can follow: all but those past the muscle's travel end."""
+    keep = np.ones(dr.size, dtype=bool)
+    first = dr.size - 1  # the plateau: the trailing steps within one band of contraction
+    while first > 0 and np.ptp(dr[first - 1 :]) <= TRAVEL_TOLERANCE_MM:
+        first -= 1
+    if levels[-1] - levels[first] >= TRAVEL_SPAN_PSIG - 1e-9:
+        keep[first + 1 :] = False
+    return keep
+
+
 def fit_muscle(readings: MuscleReadings) -> MuscleFit:
     levels, means, counts = readings.steps()
-    if levels.size <= DEGREE:
-        raise TooFewPoints(
-            f"{levels.size} pressure steps for the {DEGREE} coefficients of Eq. 9: the sweep"
-            f" needs at least {DEGREE + 1} steps (the paper's has 25)"
-        )
     dr = (means[0] - means) / 2
-    design = np.column_stack([dr**k for k in range(1, DEGREE + 1)])
-    estimates, *_ = np.linalg.lstsq(design, levels, rcond=None)
-    residuals = design @ estimates - levels
-    stats = fit_statistics(NAMES, estimates, residuals, design, levels)
-    valid = _valid_max(estimates, float(dr.max()))
+    keep = _within_travel(levels, dr)
+    if np.count_nonzero(keep) <= DEGREE:
+        raise TooFewPoints(
+            f"{np.count_nonzero(keep)} pressure steps for the {DEGREE} coefficients of Eq. 9:"
+            f" the sweep needs at least {DEGREE + 1} steps (the paper's has 25)"
+        )
+    design = np.column_stack([dr[keep] ** k for k in range(1, DEGREE + 1)])
+    estimates, *_ = np.linalg.lstsq(design, levels[keep], rcond=None)
+    residuals = design @ estimates - levels[keep]
+    stats = fit_statistics(NAMES, estimates, residuals, design, levels[keep])
+    valid = _valid_max(estimates, float(dr[keep].max()))
     warnings = []
-    if valid < dr.max() - 1e-3:
+    if not keep.all():
+        past = levels[~keep]
+        warnings.append(
+            f"the steps at {past[0]:g}..{past[-1]:g} psig contract no further than"
+            f" {dr[keep][-1]:.2f} mm (the muscle's travel): left out of the polynomial"
+        )
+    if valid < dr[keep].max() - 1e-3:
         warnings.append(
             f"the polynomial turns down at dr = {valid:.2f} mm, below the largest measured"
             f" contraction ({dr.max():.2f} mm): contractions beyond are clamped"
@@ -145,4 +175,5 @@ def fit_muscle(readings: MuscleReadings) -> MuscleFit:
         tuple(warnings),
         float(np.sqrt(np.mean(mono_res**2))),
         float(1 - (mono_res @ mono_res) / sst),
+        keep,
     )

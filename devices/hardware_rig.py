@@ -222,25 +222,39 @@ class HardwareRig:
         self._check_usable()
         if self._stop is not None:
             raise StopLatched("the rig was stopped; nothing was sent; reconnect to move again")
-        values = (*command.position, command.radial_contraction_mm)
+        values = (
+            *command.position,
+            command.radial_contraction_mm,
+            command.muscle_pressure_psig or 0,
+        )
         if not all(math.isfinite(v) for v in values):
             raise SafetyLimitExceeded(f"command {command} is not finite; nothing was sent")
         target = self._reachable(self.settings.workspace.clip(command.position))
         target_mm = self.gantry.limits.clip(self.settings.frame.to_mm(target))
-        move, muscle = await both_within(
+        move, (contraction, psig) = await both_within(
             (
                 (f"the gantry on {self.gantry.port}", self.gantry.move(*target_mm)),
-                (
-                    f"the regulator on {self.regulator.port}",
-                    self.regulator.set_muscle_contraction(command.radial_contraction_mm),
-                ),
+                (f"the regulator on {self.regulator.port}", self._set_muscle(command)),
             ),
             self._step_limit_s,
             "send",
         )
-        self._watchdogs.set_point(Port.MUSCLE, muscle.pressure_psig)
+        self._watchdogs.set_point(Port.MUSCLE, psig)
         x, y, z = self.settings.frame.to_m((move.x, move.y, move.z))
-        return Command(x, y, z, muscle.contraction_mm)
+        pressure = None if command.muscle_pressure_psig is None else psig
+        return Command(x, y, z, contraction, muscle_pressure_psig=pressure)
+
+    async def _set_muscle(self, command: Command) -> tuple[float, float]:
+        """The muscle's (contraction, set-point sent): by contraction, or by the command's
+        pressure clipped to the regulator's limit."""
+        psig = command.muscle_pressure_psig
+        if psig is None:
+            muscle = await self.regulator.set_muscle_contraction(command.radial_contraction_mm)
+            return muscle.contraction_mm, muscle.pressure_psig
+        clipped = min(max(psig, 0.0), self.regulator.limits.muscle_max_psig)
+        sent = (await self.regulator.set_pressure(Port.MUSCLE, clipped)).setpoint(Port.MUSCLE)
+        actual = clipped if sent is None else sent
+        return self.settings.calibration.contraction_for(actual), actual
 
     def _reachable(self, target: Vec3) -> Vec3:
         """Clip a target to what the axis speed limits cover in one step's move budget."""
@@ -252,6 +266,30 @@ class HardwareRig:
             for t, p, v in zip(target, self._position_m, self.settings.max_speed_m_s, strict=True)
         )
         return (x, y, z)
+
+    async def regulate_jaws(self, psig: float) -> Vec3:
+        """Bring the three jaws to ``psig`` and keep the regulator holding them there (a jaw
+        calibration: the cavity stays at the set-point while a load tester indents it).
+
+        Bounded by ``jaw_timeout_s`` (then the jaws are vented and ``PreparationFailed``);
+        the driver refuses a set-point beyond its jaw limit. Returns the settled readings;
+        the leak watchdog judges the jaws against them from now on."""
+        return await self._guard(lambda: self._regulate_jaws(psig))
+
+    async def _regulate_jaws(self, psig: float) -> Vec3:
+        self._check_usable()
+        if self._stop is not None:
+            raise StopLatched("the rig was stopped; nothing was sent; reconnect to regulate")
+        s = self.settings
+        held = await self.regulator.prepare_jaws(
+            psig, tolerance_psig=s.jaw_tolerance_psig, timeout_s=s.jaw_timeout_s
+        )
+        modulate = dict.fromkeys(JAWS, Action.INFLATE_AND_MODULATE)
+        sent = await self.regulator.send(modulate, dict.fromkeys(JAWS, psig))
+        self._watchdogs.hold_jaws(held.jaws)
+        for jaw in JAWS:
+            self._watchdogs.set_point(jaw, sent.setpoint(jaw) or 0.0)
+        return held.jaws
 
     async def advance(self, dt: float) -> None:
         """Physical time passes by itself: nothing to do (the caller paces the loop)."""

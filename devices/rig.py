@@ -46,6 +46,8 @@ DEFAULT_WORKSPACE = Workspace(lower=(-0.255, -0.255, -0.51), upper=(0.255, 0.255
 
 MAX_RADIAL_CONTRACTION_MM = 19.0
 """Measured radial travel of the closure muscle (the design target was 27 mm)."""
+MAX_MUSCLE_PRESSURE_PSIG = 12.0
+"""The highest muscle pressure a rig is commanded to (the paper's sweep went to 12 psig)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +82,10 @@ class Command:
     y: float
     z: float
     radial_contraction_mm: float
+    muscle_pressure_psig: float | None = None
+    """When set, the muscle pressure itself (psig), clipped to the rig's pressure limits,
+    instead of the calibration's pressure for the contraction: a calibration sweep must
+    reach pressures beyond the active calibration's range."""
 
     @property
     def position(self) -> Vec3:

@@ -13,7 +13,6 @@ model the simulation was built with. Readings taken before the face has travelle
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -83,6 +82,8 @@ class JawProbe:
         shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
         self.probe = c.createMultiBody(0.0, shape, -1, self._probe_at(-START_GAP_M))
         self._noise = np.random.default_rng(self.plan.seed)
+        self._pressure: float | None = None
+        self._depth_m = -START_GAP_M
 
     @property
     def client(self) -> Any:  # pybullet's client is untyped
@@ -110,40 +111,44 @@ class JawProbe:
         lag = self.scene.jaw_base[self.plan.jaw_index]
         lag.setpoint = lag.pressure = pressure_psig
 
-    def run(self, on_reading: Callable[[Reading], None] | None = None) -> list[Reading]:
-        """Every pressure, every depth: ``{pressure_psig, indentation_mm, force_n}``."""
+    def measure(self, pressure_psig: float, depth_mm: float) -> Reading | None:
+        """One point: the jaw at ``pressure_psig``, the probe held at ``depth_mm``.
+
+        From the previous point at the same pressure and a shallower depth the probe goes
+        on in; otherwise (a new pressure, or a point measured again) it backs off first and
+        the jaw settles at the new pressure. ``None`` when the face has not engaged yet."""
         plan, dt = self.plan, self.scene.dt
-        readings: list[Reading] = []
         per_step_m = plan.speed_mm_s / 1000 * dt
         hold_steps = max(1, round(plan.hold_s / dt))
-        for pressure in plan.pressures_psig:
-            self._set_pressure(pressure)
-            depth = -START_GAP_M
+        target = depth_mm / 1000
+        if pressure_psig != self._pressure or target < self._depth_m:
+            while self._depth_m > -START_GAP_M:  # back off before the next pressure
+                self._depth_m = max(self._depth_m - per_step_m * 4, -START_GAP_M)
+                self._step(self._depth_m)
+            self._set_pressure(pressure_psig)
+            self._pressure = pressure_psig
             for _ in range(hold_steps):
-                self._step(depth)
-            for target_mm in plan.depths_mm():
-                target = target_mm / 1000
-                while depth < target:
-                    depth = min(depth + per_step_m, target)
-                    self._step(depth)
-                for _ in range(hold_steps):
-                    self._step(depth)
-                indentation = self._indentation_mm()
-                if indentation < ENGAGED_MM:
-                    continue
-                force = self._force_n() + float(self._noise.normal(0.0, plan.noise_n))
-                reading = {
-                    "pressure_psig": pressure,
-                    "indentation_mm": indentation,
-                    "force_n": max(force, 0.0),
-                }
-                readings.append(reading)
-                if on_reading is not None:
-                    on_reading(reading)
-            while depth > -START_GAP_M:  # back off before the next pressure
-                depth = max(depth - per_step_m * 4, -START_GAP_M)
-                self._step(depth)
-        return readings
+                self._step(self._depth_m)
+        while self._depth_m < target:
+            self._depth_m = min(self._depth_m + per_step_m, target)
+            self._step(self._depth_m)
+        for _ in range(hold_steps):
+            self._step(self._depth_m)
+        indentation = self._indentation_mm()
+        if indentation < ENGAGED_MM:
+            return None
+        force = self._force_n() + float(self._noise.normal(0.0, plan.noise_n))
+        return {
+            "pressure_psig": pressure_psig,
+            "indentation_mm": indentation,
+            "force_n": max(force, 0.0),
+        }
+
+    def run(self) -> list[Reading]:
+        """Every pressure, every depth: ``{pressure_psig, indentation_mm, force_n}``."""
+        plan = self.plan
+        points = ((p, d) for p in plan.pressures_psig for d in plan.depths_mm())
+        return [r for p, d in points if (r := self.measure(p, d)) is not None]
 
     def close(self) -> None:
         self.scene.close()

@@ -35,6 +35,7 @@ from devices.calibration import ForceProxy, JawCalibration, MuscleCalibration
 from devices.errors import ConfigurationError, NotConnected, SafetyLimitExceeded
 from devices.rig import (
     DEFAULT_WORKSPACE,
+    MAX_MUSCLE_PRESSURE_PSIG,
     MAX_RADIAL_CONTRACTION_MM,
     Command,
     Observation,
@@ -150,14 +151,23 @@ class SimRig:
 
     async def send(self, command: Command) -> Command:
         scene = self.scene
-        values = (command.x, command.y, command.z, command.radial_contraction_mm)
+        values = (
+            *command.position,
+            command.radial_contraction_mm,
+            command.muscle_pressure_psig or 0,
+        )
         if not all(math.isfinite(v) for v in values):
             raise SafetyLimitExceeded(f"command is not finite: {command}")
         x, y, z = self._description.workspace.clip(command.position)
         contraction = min(max(command.radial_contraction_mm, 0.0), MAX_RADIAL_CONTRACTION_MM)
         scene.set_carriage_target((x, y, z))
-        scene.command_contraction(contraction)
-        return Command(x, y, z, contraction)
+        pressure = command.muscle_pressure_psig
+        if pressure is None:
+            scene.command_contraction(contraction)
+            return Command(x, y, z, contraction)
+        pressure = min(max(pressure, 0.0), MAX_MUSCLE_PRESSURE_PSIG)
+        scene.muscle.setpoint = pressure
+        return Command(x, y, z, contraction, muscle_pressure_psig=pressure)
 
     async def advance(self, dt: float) -> None:
         self.scene.advance(dt)

@@ -18,6 +18,7 @@ from pydantic import BaseModel, Field, model_validator
 
 from server.auth import deny_websocket, websocket_access
 from server.calibration_jobs import MuscleSweep, SweepPlan
+from server.calibration_run_state import SteppedRun
 from server.calibration_runs import FINAL, CalibrationRuns, abort_run, find_run, runs_of
 from server.calibration_store import CalibrationStore
 from server.deps import MUTATION, SupervisorDep
@@ -36,8 +37,8 @@ NOT_FOUND: dict[int | str, dict[str, Any]] = {
 
 class SweepRequest(BaseModel):
     rig: str = Field("sim", description="the rig to sweep on")
-    start_psig: float = Field(0.0, ge=0.0, le=15.0)
-    stop_psig: float = Field(12.0, gt=0.0, le=15.0)
+    start_psig: float = Field(0.0, ge=0.0, le=12.0)
+    stop_psig: float = Field(12.0, gt=0.0, le=12.0, description="at most the regulator's limit")
     step_psig: float = Field(0.5, ge=0.05, le=5.0)
     settle_s: float | None = Field(
         None, ge=0.0, le=120.0, description="default: 20 s, 2 s on the sim rig"
@@ -83,9 +84,11 @@ def start(body: SweepRequest, request: Request, sup: SupervisorDep) -> dict[str,
     store = CalibrationStore(request.app.state.settings.db)
     session.admit(queue=False)
     sweep = runs_of(request.app.state).add(
-        lambda run_id: MuscleSweep(run_id, body.rig, plan, store, store.active_calibrations)
+        lambda run_id: MuscleSweep(
+            run_id, body.rig, plan, store=store, calibrations=store.active_calibrations
+        )
     )
-    session.enqueue(CalibrationRuns.job_id(sweep.sweep_id), sweep)
+    session.enqueue(CalibrationRuns.job_id(sweep.run_id), sweep)
     return sweep.state()
 
 
@@ -94,15 +97,20 @@ def state(sweep_id: SweepId, request: Request) -> dict[str, Any]:
     return _sweep(request, sweep_id).state()
 
 
-def _command(request: Request, sweep_id: int, action: str, *args: Any) -> dict[str, Any]:
-    sweep = _sweep(request, sweep_id)
-    if sweep.status in FINAL:
-        raise InvalidCalibration(f"sweep {sweep_id} is {sweep.status}")
+def run_command(run: SteppedRun, action: str, *args: Any) -> dict[str, Any]:
+    """Apply a command to a running sweep or jaw run: 422 naming why when it cannot."""
+    if run.status in FINAL:
+        raise InvalidCalibration(f"{run.kind} {run.run_id} is {run.status}")
     try:
-        getattr(sweep, action)(*args)
+        getattr(run, action)(*args)
     except ValueError as exc:
         raise InvalidCalibration(str(exc)) from None
-    return sweep.state()
+    state: dict[str, Any] = run.state()
+    return state
+
+
+def _command(request: Request, sweep_id: int, action: str, *args: Any) -> dict[str, Any]:
+    return run_command(_sweep(request, sweep_id), action, *args)
 
 
 @router.post("/{sweep_id}/readings", dependencies=MUTATION, responses=NOT_FOUND)
@@ -132,11 +140,11 @@ def redo(sweep_id: SweepId, body: Redo, request: Request) -> dict[str, Any]:
 async def abort(sweep_id: SweepId, request: Request, sup: SupervisorDep) -> dict[str, Any]:
     """End the sweep now and vent the muscle; nothing is stored."""
     sweep = _sweep(request, sweep_id)
-    await abort_run(sup.session(sweep.rig), sweep.sweep_id)
+    await abort_run(sup.session(sweep.rig), sweep.run_id)
     return sweep.state()
 
 
-async def stream_run(websocket: WebSocket, run: Any) -> None:
+async def stream_run(websocket: WebSocket, run: SteppedRun | None) -> None:
     """One ``{"type": kind, kind: state}`` message per change of a run, until it ends."""
     refusal, subprotocol = websocket_access(websocket)
     if refusal is not None:
@@ -146,7 +154,7 @@ async def stream_run(websocket: WebSocket, run: Any) -> None:
         await deny_websocket(websocket, 404, "no such calibration run")
         return
     await websocket.accept(subprotocol=subprotocol)
-    kind = "sweep" if isinstance(run, MuscleSweep) else "run"
+    kind = run.kind
     sent = -1
     try:
         while True:

@@ -64,21 +64,35 @@ def _recovers_paper(c: httpx.Client, profile_id: str, tolerance_psig: float) -> 
     assert np.max(np.abs(np.polyval(fitted, grid) - paper)) < tolerance_psig
 
 
+def _reaches_12_psig(c: httpx.Client, states: list[dict[str, Any]]) -> None:
+    """The sweep commanded the pressure itself: beyond paper-eq9's 9.53 psig, up to 12."""
+    reached = states[-1]["reached_psig"]
+    assert reached[-1] == pytest.approx(12.0, abs=0.1), reached
+    profile = c.get(f"/calibrations/{states[-1]['profile_id']}").json()
+    plots = profile["statistics"]["plots"]
+    assert max(plots["steps"]["pressure_psig"]) == 12.0
+    assert max(plots["monotone"]["pressure_psig"]) == pytest.approx(12.0)
+    # Past the muscle's 19 mm travel (about 9.5 psig) the steps contract no further: they
+    # stay in the data and the monotone fit, the polynomial leaves them out and says so.
+    assert plots["steps"]["in_fit"][-5:] == [False] * 5 and all(plots["steps"]["in_fit"][:-5])
+    assert any("10..12 psig contract no further" in w for w in profile["statistics"]["warnings"])
+
+
 def test_a_sim_sweep_recovers_the_sims_muscle_model(
     server: ServerProcess, client: httpx.Client
 ) -> None:
-    started = client.post(SWEEPS, json={"rig": "sim", "seed": 4})
+    started = client.post(SWEEPS, json={"rig": "sim", "seed": 4, "settle_s": 5.0})
     assert started.status_code == 201, started.text
     sweep = started.json()
     states = _follow(server, sweep["id"])
     final = states[-1]
     assert final["status"] == "finished", final
-    assert final["steps"] == 20 and final["setpoints_psig"][-1] == 9.5
-    assert "steps above 9.53 psig left out" in final["message"]
-    assert [len(r) for r in final["readings_mm"]] == [3] * 20
+    assert final["steps"] == 25 and final["setpoints_psig"][-1] == 12.0
+    assert [len(r) for r in final["readings_mm"]] == [3] * 25
     progress = [s["progress"] for s in states]
     assert progress == sorted(progress) and progress[-1] == 1.0
     assert any(s["status"] == "settling" and s["live_pressure_psig"] for s in states)
+    _reaches_12_psig(client, states)
     _recovers_paper(client, final["profile_id"], tolerance_psig=0.35)
     assert client.get("/calibrations/active").json()["muscle"]["id"] == "paper-eq9"
 
@@ -87,12 +101,13 @@ def test_a_sim_sweep_recovers_the_sims_muscle_model(
 def test_a_virtual_rig_sweep_recovers_its_muscle_model(
     server: ServerProcess, client: httpx.Client
 ) -> None:
-    plan = {"rig": "virtual", "settle_s": 0.6, "readings": 2, "noise_mm": 0.2}
+    plan = {"rig": "virtual", "settle_s": 1.8, "readings": 2, "noise_mm": 0.2}
     sweep = client.post(SWEEPS, json=plan).json()
     assert client.post("/trials", json={"rig": "virtual"}).status_code == 409  # one job at a time
-    final = _follow(server, sweep["id"], timeout=240)[-1]
-    assert final["status"] == "finished", final
-    _recovers_paper(client, final["profile_id"], tolerance_psig=0.35)
+    states = _follow(server, sweep["id"], timeout=240)
+    assert states[-1]["status"] == "finished", states[-1]
+    _reaches_12_psig(client, states)
+    _recovers_paper(client, states[-1]["profile_id"], tolerance_psig=0.35)
 
 
 def _operator_reading(pressure: float) -> list[float]:
@@ -129,7 +144,8 @@ def test_an_operator_sweep_with_pause_resume_and_redo(client: httpx.Client) -> N
     _enter(client, sid, 0)
     time.sleep(0.5)
     held = client.get(f"{SWEEPS}/{sid}").json()
-    assert (held["status"], held["step"]) == ("settling", 1)  # paused: holds step 1
+    assert (held["status"], held["step"]) == ("paused", 0)  # paused: holds step 0's pressure
+    assert held["live_pressure_psig"] == pytest.approx(0.0, abs=0.1)
     client.post(f"{SWEEPS}/{sid}/resume")
     _enter(client, sid, 1)
     _enter(client, sid, 2)
