@@ -1,8 +1,10 @@
 // The calibration wizard: measurements in (file or typed table), fit, figures, save, activate;
 // and the closure-muscle sweep on a rig, step by step. Talks to /calibrations only.
+import { $, api, command, el, fmt, follow, token } from "/static/calibration_common.js";
+import { initJawRun } from "/static/calibration_jaw_run.js";
 import { drawPlots } from "/static/calibration_plots.js";
 
-const $ = (id) => document.getElementById(id);
+
 const COLUMNS = {
   jaw: ["pressure_psig", "indentation_mm", "force_n", "repeat"],
   muscle: ["pressure_psig", "diameter_mm"],
@@ -11,31 +13,11 @@ const HINTS = {
   jaw: "CSV header: pressure_psig, indentation_mm, force_n, optional repeat (other units such as pressure_kpa or indentation_m are converted).",
   muscle: "CSV header: pressure_psig, diameter_mm, one row per reading (three per pressure step in the paper's protocol).",
 };
-const fmt = (v, digits = 4) => (v === null || v === undefined || Number.isNaN(v) ? "–" : Number(v).toPrecision(digits));
 let upload = null; // {text, type}: the file as sent, until the table is edited
 let sweepSocket = null;
 let sweepId = null;
 
-function token() { return sessionStorage.getItem("grasper-token") || ""; }
-
-async function api(path, { method = "GET", body, type } = {}) {
-  const headers = {};
-  if (type) headers["Content-Type"] = type;
-  if (token()) headers.Authorization = `Bearer ${token()}`;
-  const response = await fetch(path, { method, headers, body });
-  const json = response.headers.get("content-type")?.includes("json") ? await response.json() : null;
-  if (!response.ok) throw new Error(json?.message || `${response.status} ${response.statusText}`);
-  return json;
-}
-
 function kind() { return $("kind").value; }
-
-function el(tag, text, attrs = {}) {
-  const node = document.createElement(tag);
-  if (text !== undefined) node.textContent = text;
-  for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
-  return node;
-}
 
 // ------------------------------------------------------------------ the data table
 
@@ -232,48 +214,8 @@ async function startSweep() {
   }
 }
 
-async function sweepCommand(action, payload) {
-  $("sweep-error").textContent = "";
-  try {
-    const s = await api(`/calibrations/muscle/sweeps/${sweepId}/${action}`, { method: "POST", body: payload && JSON.stringify(payload), type: payload && "application/json" });
-    renderSweep(s);
-  } catch (err) {
-    $("sweep-error").textContent = err.message;
-  }
-}
-
-// ------------------------------------------------------------------ the simulated jaw run
-
-function follow(path, onState) {
-  const proto = location.protocol === "https:" ? "wss" : "ws";
-  const socket = new WebSocket(`${proto}://${location.host}${path}/stream`, token() ? ["bearer", token()] : []);
-  socket.onmessage = (event) => { const msg = JSON.parse(event.data); onState(msg[msg.type]); };
-  return socket;
-}
-
-function renderJawRun(run) {
-  $("jaw-run-progress").hidden = false;
-  $("jaw-run-progress").value = run.progress;
-  const at = run.current_pressure_psig === null ? "" : ` · at ${run.current_pressure_psig} psig`;
-  let text = `${run.status} · ${run.readings.length} readings${at} · jaw ${run.jaw_profile || "?"}`;
-  if (run.message) text += ` · ${run.message}`;
-  if (run.profile_id) text += ` · stored as ${run.profile_id}`;
-  $("jaw-run-status").textContent = text;
-  const over = ["finished", "aborted", "failed"].includes(run.status);
-  $("jaw-run-abort").hidden = over;
-  $("jaw-run").disabled = !over;
-  if (run.status === "finished") { refreshProfiles(); showProfile(run.profile_id); }
-}
-
-async function startJawRun() {
-  try {
-    const run = await api("/calibrations/jaw/runs", { method: "POST", body: "{}", type: "application/json" });
-    renderJawRun(run);
-    follow(`/calibrations/jaw/runs/${run.id}`, renderJawRun);
-    $("jaw-run-abort").onclick = () => api(`/calibrations/jaw/runs/${run.id}/abort`, { method: "POST" }).then(renderJawRun).catch((err) => { $("jaw-run-status").textContent = err.message; });
-  } catch (err) {
-    $("jaw-run-status").textContent = err.message;
-  }
+function sweepCommand(action, payload) {
+  return command(`/calibrations/muscle/sweeps/${sweepId}/${action}`, renderSweep, $("sweep-error"), payload);
 }
 
 // ------------------------------------------------------------------ wiring
@@ -282,9 +224,8 @@ async function init() {
   $("token").value = token();
   $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
   $("kind").addEventListener("change", () => {
-    upload = null; buildTable(); $("fit-step").hidden = true; $("jaw-run-box").hidden = kind() !== "jaw";
+    upload = null; buildTable(); $("fit-step").hidden = true;
   });
-  $("jaw-run").addEventListener("click", startJawRun);
   $("add-row").addEventListener("click", () => { addRow({}); countRows(); });
   $("clear-rows").addEventListener("click", () => { upload = null; buildTable(); });
   $("data-table").addEventListener("input", () => { upload = null; countRows(); });
@@ -307,7 +248,10 @@ async function init() {
   $("sweep-submit").addEventListener("click", () => sweepCommand("readings", { diameters_mm: [...document.querySelectorAll("#operator-inputs input")].map((i) => Number(i.value)) }));
   buildTable();
   const rigs = await api("/rig");
-  $("sweep-rig").replaceChildren(...rigs.rigs.map((r) => el("option", r.kind, { value: r.kind })));
+  for (const select of [$("sweep-rig"), $("jaw-run-rig")]) {
+    select.replaceChildren(...rigs.rigs.map((r) => el("option", r.kind, { value: r.kind })));
+  }
+  initJawRun(async (profileId) => { await refreshProfiles(); await showProfile(profileId); });
   await refreshProfiles();
 }
 

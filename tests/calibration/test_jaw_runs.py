@@ -53,7 +53,7 @@ def _until(
 ) -> dict[str, Any]:
     deadline = time.monotonic() + timeout
     while not done(state := c.get(f"{RUNS}/{run_id}").json()):
-        assert state["status"] not in FINAL, state
+        assert state["status"] not in FINAL, (state["status"], state["message"], state["step"])
         assert time.monotonic() < deadline, f"the run never got there: {state}"
         time.sleep(0.05)
     return state
