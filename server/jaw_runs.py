@@ -116,7 +116,6 @@ class JawRun(SteppedRun):
                 "point_readings": [
                     None if r is None else [dict(x) for x in r] for r in self.results
                 ],
-                "current_pressure_psig": readings[-1]["pressure_psig"] if readings else None,
             }
 
     def rows(self) -> list[Reading]:

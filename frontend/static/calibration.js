@@ -1,6 +1,6 @@
 // The calibration wizard: measurements in (file or typed table), fit, figures, save, activate;
 // and the closure-muscle sweep on a rig, step by step. Talks to /calibrations only.
-import { $, api, command, el, fmt, follow, token } from "/static/calibration_common.js";
+import { $, api, command, el, fmt, startRun, token } from "/static/calibration_common.js";
 import { initJawRun } from "/static/calibration_jaw_run.js";
 import { drawPlots } from "/static/calibration_plots.js";
 
@@ -14,7 +14,6 @@ const HINTS = {
   muscle: "CSV header: pressure_psig, diameter_mm, one row per reading (three per pressure step in the paper's protocol).",
 };
 let upload = null; // {text, type}: the file as sent, until the table is edited
-let sweepSocket = null;
 let sweepId = null;
 
 function kind() { return $("kind").value; }
@@ -170,7 +169,8 @@ function renderSweep(s) {
   $("sweep-live").hidden = false;
   $("sweep-progress").value = s.progress;
   const live = s.live_pressure_psig === null ? "–" : fmt(s.live_pressure_psig, 3);
-  let text = `${s.status}${s.paused ? " (paused)" : ""} · step ${s.step + 1} of ${s.steps} · set-point ${fmt(s.setpoint_psig, 3)} psig · live ${live} psig`;
+  const paused = s.paused && s.status !== "paused" ? " (paused)" : "";
+  let text = `${s.status}${paused} · step ${s.step + 1} of ${s.steps} · set-point ${fmt(s.setpoint_psig, 3)} psig · live ${live} psig`;
   if (s.message) text += ` · ${s.message}`;
   if (s.profile_id) text += ` · stored as ${s.profile_id}`;
   $("sweep-status").textContent = text;
@@ -192,7 +192,6 @@ function renderSweep(s) {
 }
 
 async function startSweep() {
-  $("sweep-error").textContent = "";
   const plan = {
     rig: $("sweep-rig").value,
     source: $("sweep-source").value,
@@ -202,16 +201,8 @@ async function startSweep() {
     readings: Number($("sweep-readings").value),
   };
   if ($("sweep-settle").value !== "") plan.settle_s = Number($("sweep-settle").value);
-  try {
-    const s = await api("/calibrations/muscle/sweeps", { method: "POST", body: JSON.stringify(plan), type: "application/json" });
-    sweepId = s.id;
-    $("operator-inputs").dataset.step = "";
-    renderSweep(s);
-    if (sweepSocket) sweepSocket.close(1000);
-    sweepSocket = follow(`/calibrations/muscle/sweeps/${s.id}`, renderSweep);
-  } catch (err) {
-    $("sweep-error").textContent = err.message;
-  }
+  $("operator-inputs").dataset.step = "";
+  sweepId = (await startRun("/calibrations/muscle/sweeps", plan, renderSweep, $("sweep-error"))) ?? sweepId;
 }
 
 function sweepCommand(action, payload) {

@@ -42,4 +42,22 @@ export async function command(path, onState, errorBox, payload) {
   }
 }
 
+// Start a run (POST the plan to path) and follow its stream, every state to onState; the
+// stream of the previous run started on path is closed. The run's id, or null (the error
+// in errorBox).
+const streams = new Map();
+export async function startRun(path, plan, onState, errorBox) {
+  errorBox.textContent = "";
+  try {
+    const run = await api(path, { method: "POST", body: JSON.stringify(plan), type: "application/json" });
+    onState(run);
+    streams.get(path)?.close(1000);
+    streams.set(path, follow(`${path}/${run.id}`, onState));
+    return run.id;
+  } catch (err) {
+    errorBox.textContent = err.message;
+    return null;
+  }
+}
+
 export const FINAL = ["finished", "aborted", "failed"];

@@ -2,11 +2,10 @@
 // measures each point; on the virtual and hardware rigs the regulator holds the jaws at the
 // point's pressure and the operator types the load tester's force. Pause, resume, redo a
 // point or a pressure, abort; progress, the held and live jaw pressure throughout.
-import { $, FINAL, api, command, el, fmt, follow } from "/static/calibration_common.js";
+import { $, FINAL, command, el, fmt, startRun } from "/static/calibration_common.js";
 
 const RUNS = "/calibrations/jaw/runs";
 let runId = null;
-let socket = null;
 let onStored = async () => {};
 let shown = null; // the run whose stored profile is on show
 
@@ -63,7 +62,6 @@ function render(run) {
 }
 
 async function start() {
-  $("jaw-run-error").textContent = "";
   const plan = {
     rig: $("jaw-run-rig").value,
     pressures_psig: numbers($("jaw-run-pressures").value),
@@ -72,15 +70,7 @@ async function start() {
     repeats: Number($("jaw-run-repeats").value),
   };
   if ($("jaw-run-settle").value !== "") plan.settle_s = Number($("jaw-run-settle").value);
-  try {
-    const run = await api(RUNS, { method: "POST", body: JSON.stringify(plan), type: "application/json" });
-    runId = run.id;
-    render(run);
-    if (socket) socket.close(1000);
-    socket = follow(`${RUNS}/${run.id}`, render);
-  } catch (err) {
-    $("jaw-run-error").textContent = err.message;
-  }
+  runId = (await startRun(RUNS, plan, render, $("jaw-run-error"))) ?? runId;
 }
 
 function send(action, payload) {

@@ -4,7 +4,6 @@ the limits), and the jaws held at a calibration pressure through the regulator d
 from __future__ import annotations
 
 import math
-from collections.abc import AsyncIterator, Iterator
 
 import pytest
 
@@ -14,22 +13,6 @@ from devices.regulator.protocol import JAWS, Action, Port
 from devices.rig import Command
 from devices.virtual_hardware import VirtualHardware
 from sim.rig import SimRig
-from tests.devices.conftest import FAST_MARLIN, FAST_REGULATOR
-from tests.devices.test_hardware_rig import make_rig
-
-
-@pytest.fixture
-def hardware() -> Iterator[VirtualHardware]:
-    with VirtualHardware(gantry=FAST_MARLIN, regulator=FAST_REGULATOR) as hw:
-        yield hw
-
-
-@pytest.fixture
-async def rig(hardware: VirtualHardware) -> AsyncIterator[HardwareRig]:
-    instance = make_rig(hardware)
-    await instance.connect()
-    yield instance
-    await instance.close()
 
 
 async def test_the_sim_rig_takes_a_muscle_pressure_beyond_the_profiles_range() -> None:
