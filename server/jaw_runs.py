@@ -28,7 +28,8 @@ import numpy as np
 
 from calibration.errors import CalibrationError
 from calibration.profiles import analyse_jaw
-from devices.errors import DeviceError
+from devices.errors import DeviceError, SafetyLimitExceeded
+from devices.regulator.driver import PneumaticRegulator
 from devices.rig import Rig
 from server.calibration_run_state import PAUSED, RunAborted, SteppedRun
 from server.rig_providers import RigProvider
@@ -44,6 +45,8 @@ HELD_READINGS = 5
 @runtime_checkable
 class JawRegulator(Protocol):
     """A rig whose regulator can hold the jaws at a pressure (``HardwareRig``)."""
+
+    regulator: PneumaticRegulator
 
     async def regulate_jaws(self, psig: float) -> tuple[float, float, float]: ...
 
@@ -168,6 +171,14 @@ class JawRun(SteppedRun):
         """The operator at the load tester, the regulator holding each point's pressure."""
         if not isinstance(rig, JawRegulator):
             raise RunAborted(f"the {self.rig} rig cannot hold its jaws at a set pressure")
+        limit = rig.regulator.limits.jaw_max_psig
+        over = [p for p in self.plan.pressures_psig if p > limit]
+        if over:  # refused before the operator measures anything
+            listed = ", ".join(f"{p:g}" for p in over)
+            raise SafetyLimitExceeded(
+                f"jaw pressure(s) {listed} psig above the regulator's {limit:g} psig jaw"
+                " limit: nothing was sent"
+            )
         dt = rig.description.control_period_s
         jaw = self.plan.jaw_index
         regulated: float | None = None

@@ -193,10 +193,9 @@ def test_an_operator_run_is_bounded_by_the_drivers_limits_and_its_timeout(
 ) -> None:
     over = {**OPERATOR_PLAN, "pressures_psig": [0.5, 1.0, 3.0]}
     run_id = client.post(RUNS, json=over).json()["id"]
-    for point in range(8):
-        _type_readings(client, run_id, point)
     failed = _until(client, run_id, lambda s: s["status"] in FINAL, timeout=60)
-    assert failed["status"] == "failed" and "outside 0..2.5 psig" in failed["message"], failed
+    assert failed["status"] == "failed" and not failed["readings"]  # before any reading
+    assert "3 psig above the regulator's 2.5 psig jaw limit" in failed["message"], failed
 
     quiet = {**OPERATOR_PLAN, "operator_timeout_s": 1.0}
     run_id = client.post(RUNS, json=quiet).json()["id"]
