@@ -163,3 +163,18 @@ def test_openapi_documents_the_calibration_endpoints(client: httpx.Client) -> No
     ):
         assert p in paths, p
     assert "text/csv" in paths["/calibrations/{kind}"]["post"]["requestBody"]["content"]
+
+
+def test_the_calibration_runs_are_documented_and_their_commands_need_the_token(
+    client: httpx.Client,
+) -> None:
+    paths = client.get("/openapi.json").json()["paths"]
+    for base, key in (
+        ("/calibrations/jaw/runs", "run_id"),
+        ("/calibrations/muscle/sweeps", "sweep_id"),
+    ):
+        assert "post" in paths[base] and "get" in paths[f"{base}/{{{key}}}"]
+        for command in ("readings", "pause", "resume", "redo", "abort"):
+            assert "post" in paths[f"{base}/{{{key}}}/{command}"], (base, command)
+            assert client.post(f"{base}/1/{command}", json={}).status_code == 401
+        assert client.post(base, json={}).status_code == 401
