@@ -32,14 +32,21 @@ regulator_app = typer.Typer(help="Pressure regulator bring-up: read, set, vent, 
 SAFE_TIMEOUT_S = 3.0
 """How long a command waits for the device to confirm it was left safe after a fault."""
 
-PortOption = Annotated[str, typer.Option("--port", help="Serial device or pyserial URL.")]
+PortOption = Annotated[
+    str,
+    typer.Option(
+        "--port", help="Serial device, udev symlink, serial:<USB serial number> or pyserial URL."
+    ),
+]
 BaudOption = Annotated[int, typer.Option("--baud", help="Baud rate.")]
 
 
 def register(app: typer.Typer) -> None:
+    from cli.devices_list import devices_app
     from cli.virtual_rig import virtual_rig
 
     app.command("virtual-rig")(virtual_rig)
+    app.add_typer(devices_app, name="devices")
     app.add_typer(gantry_app, name="gantry")
     app.add_typer(regulator_app, name="regulator")
 

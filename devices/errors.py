@@ -9,6 +9,7 @@ Everything a driver, a virtual firmware or a rig raises derives from ``DeviceErr
     ├── ProtocolError         bytes that do not parse, resend storms, unexpected replies
     │   └── BoardReset        the board printed ``start`` mid-session (it rebooted)
     ├── SafetyLimitExceeded   a command outside the configured workspace, speed or pressure
+    │   └── NotHomed          a move refused: the board reset and must be homed (G28) first
     ├── DeviceHalted          the firmware halted (M112 / ``Error:Printer halted``)
     ├── PreparationFailed     jaw preparation did not settle within tolerance in time
     └── PneumaticFault        a port misbehaves (dropout, leak, stuck valve, over-pressure)
@@ -47,6 +48,11 @@ class BoardReset(ProtocolError):
 
 class SafetyLimitExceeded(DeviceError):
     """A command fell outside the configured safety limits and was not sent."""
+
+
+class NotHomed(SafetyLimitExceeded):
+    """A motion command was refused, nothing sent: the board reset (it believes it is at
+    0, 0, 0 wherever the carriage is) and must complete G28 before it moves again."""
 
 
 class DeviceHalted(DeviceError):

@@ -18,8 +18,11 @@ that could move the carriage until ``connect``: queries (M114, M400, M105, M115)
 out, so the position can be read after a stop.
 
 After ``start`` mid-session the next operation raises ``BoardReset`` (the trial is aborted)
-and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``); the board then
-needs homing again. After ``Error:Printer halted`` every operation raises ``DeviceHalted``
+and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``). A board that
+printed ``start`` (mid-session, or on open: the DTR reset) believes it is at 0, 0, 0
+wherever the carriage is: every move (G0/G1) is refused with ``NotHomed`` until ``home``
+(G28) completes; ``position_lost`` says why. A board that answers without a banner did not
+reset and keeps what it knew. After ``Error:Printer halted`` every operation raises ``DeviceHalted``
 until the port is reopened (which resets the board).
 """
 
@@ -35,7 +38,9 @@ from devices.errors import (
     BoardReset,
     DeviceError,
     DeviceHalted,
+    DeviceTimeout,
     NotConnected,
+    NotHomed,
     ProtocolError,
     SafetyLimitExceeded,
     StopLatched,
@@ -101,6 +106,8 @@ class MarlinGantry:
         self._latched: str | None = None
         self.capabilities = Capabilities()
         self.homed = False
+        self.position_lost: str | None = None
+        """Why moves are refused until G28 (the board reset), or None."""
         self.target_mm: Vec3 | None = None
         """Last commanded target (from M114 or the last move), Marlin mm."""
 
@@ -147,6 +154,10 @@ class MarlinGantry:
             async with self._lock:
                 await self._await_banner()
                 await self._handshake()
+        except (DeviceTimeout, ProtocolError) as exc:
+            seen = self._stream.seen() if self._stream is not None else "nothing was received"
+            await self.close()
+            raise type(exc)(f"{exc}; {seen}") from exc
         except BaseException:
             await self.close()
             raise
@@ -156,6 +167,7 @@ class MarlinGantry:
         await self._execute("G28")
         self._motion_end = self._clock()
         self.homed = True
+        self.position_lost = None
         self.target_mm = await self._query_position()
         return "G28"
 
@@ -259,6 +271,7 @@ class MarlinGantry:
             if self._needs_handshake:
                 await self._await_banner(started=True)  # let the reboot's output drain first
                 await self._handshake()
+            self._check_homed(command)
             return await self._transact(command)
 
     def _check_latch(self, command: str) -> None:
@@ -267,6 +280,14 @@ class MarlinGantry:
             raise StopLatched(
                 f"the gantry on {self.port} is stopped ({self._latched}); {word} was not sent;"
                 " reconnect to move again"
+            )
+
+    def _check_homed(self, command: str) -> None:
+        word = command.split()[0]
+        if self.position_lost is not None and word in ("G0", "G1"):
+            raise NotHomed(
+                f"the gantry on {self.port} does not know its position: {self.position_lost};"
+                f" {word} was not sent; home it (G28) first"
             )
 
     def _check_usable(self) -> None:
@@ -392,6 +413,7 @@ class MarlinGantry:
         if isinstance(error, BoardReset):
             self._needs_handshake = True
             self.homed = False
+            self.position_lost = "the board reset (it printed 'start')"
             if self._in_banner:
                 self._saw_start = True
                 return

@@ -209,7 +209,7 @@ class MarlinHost:
         current = self._current
         if isinstance(event, BoardStarted):
             self.reset_numbering()
-            return Outcome(error=BoardReset("the gantry board reset (it printed 'start')"))
+            return Outcome(error=BoardReset(f"{self.name} reset (it printed 'start')"))
         if isinstance(event, Halted):
             self._current = None
             return Outcome(error=DeviceHalted(f"the gantry firmware halted: {event.message}"))

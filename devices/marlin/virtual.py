@@ -10,8 +10,13 @@ queued copy answers a no-op ``ok``; ``M112`` halts the board until the next rese
 
 It speaks one of the ``DIALECTS`` of ``virtual_settings`` (where M114's position goes,
 the Count form, the resend request's form, text after ``ok``, idle ``wait`` lines, line
-endings). Simplification: a reset keeps the carriage position (a real board would believe it is at
-0, 0, 0 until homed); the board is marked un-homed either way.
+endings).
+
+A reset (the DTR pulse of an open, or the ``board_reset`` fault) is what a real board's
+reboot is: the carriage stays where it physically is but the firmware believes it is at
+0, 0, 0 (M114 reports that, and moves are relative to it) until ``G28``; the planner,
+the command queue and the line numbers are empty; bytes that arrive while it boots are
+lost (the bootloader runs, not Marlin); then it prints ``start`` and its banner.
 
 Faults (``faults.inject(name, value)``): ``drop_ok`` (count: the next oks are not sent),
 ``resend`` (count: the next numbered lines fail their checksum), ``garbage`` (count: noise
@@ -76,6 +81,9 @@ class VirtualMarlin:
         self._rng = random.Random(self.settings.seed)
         self._planner = Planner(self.settings.start_mm, blocks=self.settings.planner_blocks)
         self._target: Vec3 = self.settings.start_mm
+        """Where the firmware believes the carriage goes (its logical position, M114)."""
+        self._offset: Vec3 = (0.0, 0.0, 0.0)
+        """Physical minus logical position: non-zero after a reset, until G28."""
         self._rx = bytearray()
         self._queue: deque[tuple[int | None, str]] = deque()
         self._running: _Running | None = None
@@ -87,7 +95,6 @@ class VirtualMarlin:
         self._boot_at: float | None = None
         self._next_report = 0.0
         self._now = 0.0
-        self._pending_rx = b""
         self._ok_text = ""
         """What the next ``ok`` carries after it (the dialect's M114 position on the ok)."""
         self._next_wait = 0.0
@@ -118,12 +125,11 @@ class VirtualMarlin:
         if self.faults.take("board_reset"):
             self._reset(now)
         if self._boot_at is not None:
-            self._pending_rx += data  # the UART keeps receiving while the board boots
             if now < self._boot_at:
-                return
+                return  # what arrives while the bootloader runs is lost
             self._boot_at = None
             self._emit(banner_lines(self.settings))
-            data, self._pending_rx = self._pending_rx, b""
+            data = b""
         if data:
             self._receive(data, now)
         if not self._halted:
@@ -246,6 +252,7 @@ class VirtualMarlin:
                 run.started_motion = True
                 self._planner.add(self.settings.home_mm, 1e9, self.settings.homing_feed_mm_s, now)
                 self._target = self.settings.home_mm
+                self._offset = (0.0, 0.0, 0.0)
                 return False
             if not self._planner.empty(now):
                 return False
@@ -286,13 +293,24 @@ class VirtualMarlin:
         for i, axis in enumerate("XYZ"):
             if axis in args:
                 value = target[i] + args[axis] if self._relative else args[axis]
-                target[i] = min(max(value, 0.0), self.settings.bed_mm[i])
+                # Software endstops bound the logical position; the frame bounds the carriage.
+                value = min(max(value, 0.0), self.settings.bed_mm[i])
+                physical = min(max(value + self._offset[i], 0.0), self.settings.bed_mm[i])
+                target[i] = physical - self._offset[i]
         end = (target[0], target[1], target[2])
-        self._planner.add(end, self._feed_mm_s, self.settings.max_feed_mm_s, now)
+        self._planner.add(self._physical(end), self._feed_mm_s, self.settings.max_feed_mm_s, now)
         self._target = end
 
+    def _physical(self, logical: Vec3) -> Vec3:
+        x, y, z = (v + o for v, o in zip(logical, self._offset, strict=True))
+        return (x, y, z)
+
+    def _logical(self, physical: Vec3) -> Vec3:
+        x, y, z = (v - o for v, o in zip(physical, self._offset, strict=True))
+        return (x, y, z)
+
     def _quick_stop(self, now: float) -> None:
-        self._target = self._planner.stop(now)
+        self._target = self._logical(self._planner.stop(now))
         self.homed = False
 
     def _halt(self) -> None:
@@ -303,10 +321,10 @@ class VirtualMarlin:
 
     def _reset(self, now: float) -> None:
         self.resets += 1
-        self._target = self._planner.stop(now)
+        self._offset = self._planner.stop(now)  # the carriage stays; the firmware thinks 0, 0, 0
+        self._target = (0.0, 0.0, 0.0)
         self._queue.clear()
         self._rx.clear()
-        self._pending_rx = b""
         self._running = None
         self._outbox.clear()
         self._last_n = 0
@@ -368,10 +386,8 @@ class VirtualMarlin:
         self._emit([" T:25.00 /0.00 B:24.90 /0.00 @:0 B@:0", "//action:notification idle"])
 
     def _counts(self, now: float) -> tuple[int, int, int]:
-        x, y, z = (
-            round(p * s)
-            for p, s in zip(self._planner.position(now), self.settings.steps_per_mm, strict=True)
-        )
+        logical = self._logical(self._planner.position(now))
+        x, y, z = (round(p * s) for p, s in zip(logical, self.settings.steps_per_mm, strict=True))
         return (x, y, z)
 
 

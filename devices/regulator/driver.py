@@ -33,6 +33,7 @@ from devices.errors import (
     NotConnected,
     PneumaticFault,
     PreparationFailed,
+    ProtocolError,
     SafetyLimitExceeded,
     StopLatched,
 )
@@ -126,6 +127,8 @@ class PneumaticRegulator:
         self._failure: DeviceError | None = None
         self._failed = asyncio.Event()
         self._latched: str | None = None
+        self._decoded = 0
+        """Frames decoded on this connection (any: a device that sends none is no regulator)."""
         self.messages: list[str] = []
         """Text frames the regulator sent (its ready banner, diagnostics)."""
         self.stats = {"retries": 0, "invalid_readings": 0}
@@ -158,6 +161,7 @@ class PneumaticRegulator:
                 self.port, baudrate=self.baudrate, name="regulator"
             )
             self._failure = None
+            self._decoded = 0
             self._failed.clear()
             self._reader = asyncio.create_task(
                 self._read_loop(), name=f"regulator-reader {self.port}"
@@ -165,9 +169,25 @@ class PneumaticRegulator:
             await asyncio.sleep(banner_s)
         try:
             return await self.read()
+        except DeviceTimeout as exc:
+            raise await self._unanswered(exc) from exc
         except BaseException:
             await self.close()
             raise
+
+    async def _unanswered(self, exc: DeviceTimeout) -> DeviceError:
+        """Close after a connect without a reply frame; say what, if anything, came instead."""
+        seen = self._stream.seen() if self._stream is not None else "nothing was received"
+        spoke_protocol = self._decoded > 0
+        got_bytes = self._stream is not None and self._stream.received > 0
+        await self.close()
+        if got_bytes and not spoke_protocol:
+            return ProtocolError(
+                f"the regulator on {self.port} answers, but not with the regulator's frames"
+                f" (no status frame within {(self.retries + 1) * self.reply_timeout_s:.1f} s):"
+                f" {seen}; is this the regulator's port?"
+            )
+        return DeviceTimeout(f"{exc}; {seen}")
 
     async def read(self) -> Pressures:
         return (await self.send({})).pressures
@@ -338,6 +358,7 @@ class PneumaticRegulator:
         try:
             while True:
                 for frame in self._decoder.feed(await self._stream.read()):
+                    self._decoded += 1
                     if isinstance(frame, TextFrame):
                         self.messages.append(frame.text)
                     else:

@@ -36,6 +36,7 @@ def hardware() -> Iterator[VirtualHardware]:
 async def gantry(hardware: VirtualHardware) -> AsyncIterator[MarlinGantry]:
     driver = MarlinGantry(hardware.ports.gantry, timeouts=FAST_TIMEOUTS)
     await driver.connect()
+    await driver.home()  # opening the port reset the board: it moves only once homed
     yield driver
     await driver.close()
 

@@ -61,7 +61,11 @@ def test_gantry_home_move_position_stop(virtual_rig: VirtualRigProcess) -> None:
     home = grasper("gantry", "--port", port, "home")
     assert home.returncode == 0, home.stderr
     assert json.loads(home.stdout) == {"sent": "G28", "position": {"x": 0.0, "y": 0.0, "z": 0.0}}
-    move = grasper("gantry", "--port", port, "move", "12", "34", "0.5", "--feed", "6000")
+    # Each command opens the port, which resets the board: a move needs --home.
+    unhomed = grasper("gantry", "--port", port, "move", "12", "34", "0.5")
+    assert unhomed.returncode == 3 and json.loads(unhomed.stderr)["error"] == "NotHomed"
+    args = ("move", "12", "34", "0.5", "--feed", "6000", "--home")
+    move = grasper("gantry", "--port", port, *args)
     assert move.returncode == 0, move.stderr
     result = json.loads(move.stdout)
     assert result["sent"]["command"] == "G1 X12.000 Y34.000 Z0.500 F6000.0"

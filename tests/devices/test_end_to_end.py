@@ -14,7 +14,7 @@ import pytest
 
 from controllers import GrasperController
 from devices.frame import GantryFrame
-from devices.hardware_rig import HardwareRig, HardwareRigSettings
+from devices.hardware_rig import HardwareRig
 from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
 from server.pacing import DeadlinePacer
@@ -46,7 +46,6 @@ async def test_cube_pick_and_place_over_the_virtual_rig_matches_the_simulation()
             hw.ports.gantry,
             hw.ports.regulator,
             kind="virtual",
-            settings=HardwareRigSettings(home_on_connect=False),
         )
         await rig.connect()
         virtual = await run_episode(

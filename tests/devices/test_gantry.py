@@ -14,7 +14,13 @@ import threading
 
 import pytest
 
-from devices.errors import BoardReset, DeviceHalted, NotConnected, SafetyLimitExceeded
+from devices.errors import (
+    BoardReset,
+    DeviceHalted,
+    NotConnected,
+    NotHomed,
+    SafetyLimitExceeded,
+)
 from devices.marlin.driver import MarlinGantry
 from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
@@ -93,8 +99,8 @@ async def test_garbage_bytes_are_tolerated(hardware: VirtualHardware, gantry: Ma
     assert hardware.gantry.faults.fired["garbage"] == 12
     numbers = [c.line_number for c in hardware.gantry.executed]
     assert numbers == list(range(len(numbers)))
-    # handshake + 12 queries + re-queries of replies whose line the noise split in two
-    assert executed(hardware).count("M114") == 13 + gantry.stats["position_requeries"]
+    # handshake + homing + 12 queries + re-queries of replies whose line the noise split in two
+    assert executed(hardware).count("M114") == 14 + gantry.stats["position_requeries"]
 
 
 async def test_busy_keeps_a_stalled_command_alive(
@@ -116,10 +122,13 @@ async def test_board_reset_aborts_then_reconnects_cleanly(
         await asyncio.sleep(0.2)
         await gantry.settled_position()
     assert not gantry.homed
+    with pytest.raises(NotHomed, match=r"reset \(it printed 'start'\).*G1 was not sent"):
+        await gantry.move(3.0, 0.0, 0.0)  # the board believes it is at 0, 0, 0: not sent
+    await gantry.home()
     await gantry.move(3.0, 0.0, 0.0)
-    after = [c.command for c in hardware.gantry.executed][-5:]
-    assert after[:4] == ["M110 N0", "M115", "G90", "M114"]
-    assert after[4].startswith("G1 X3.000")
+    after = [c.command for c in hardware.gantry.executed][-7:]
+    assert after[:6] == ["M110 N0", "M115", "G90", "M114", "G28", "M114"]
+    assert after[6].startswith("G1 X3.000")
     assert hardware.gantry.resets == 2
 
 

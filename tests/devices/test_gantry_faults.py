@@ -33,6 +33,7 @@ async def test_a_board_silent_during_m400_is_given_up_on_in_bounded_time(
     timeouts = replace(FAST_TIMEOUTS, keepalive_required=keepalive_required)
     gantry = MarlinGantry(hardware.ports.gantry, timeouts=timeouts)
     await gantry.connect()
+    await gantry.home()
     await gantry.move(0.0, 0.0, 5.0)  # 1 s of motion planned
     hardware.inject("gantry.silent")
     t0 = time.monotonic()

@@ -57,6 +57,7 @@ async def test_advanced_ok_firmware_with_faults() -> None:
     with VirtualHardware(gantry=settings) as hw:
         driver = MarlinGantry(hw.ports.gantry, timeouts=FAST_TIMEOUTS)
         await driver.connect()
+        await driver.home()
         hw.inject("gantry.drop_ok=1")
         hw.inject("gantry.resend=1")
         for x in (1.0, 2.0, 3.0):
