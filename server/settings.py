@@ -2,9 +2,12 @@
 
 The config file is ``grasper.toml`` in the working directory, or the file named by
 ``GRASPER_CONFIG``; its keys are the field names below (``rig = "virtual"``,
-``gantry_port = "/dev/ttyUSB0"``, ...). Settings are validated as a whole: a host other
-than loopback without a token, or ``rig = "hardware"`` without both serial ports, is
-refused before anything starts.
+``gantry_port = "/dev/ttyUSB0"``, ...). A serial port is a device path (a udev symlink
+such as ``/dev/grasper-gantry`` stays valid across replugs), ``serial:<USB serial number>``
+(found wherever that device is now, at every open) or a pyserial URL. Settings are
+validated as a whole: a host other than loopback without a token, ``rig = "hardware"``
+without both serial ports, or a ``serial:`` port without a number, is refused before
+anything starts.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from pydantic_settings import (
     SettingsConfigDict,
     TomlConfigSettingsSource,
 )
+
+from devices.serial.ports import SERIAL_PREFIX
 
 RigName = Literal["sim", "virtual", "hardware"]
 CONFIG_ENV = "GRASPER_CONFIG"
@@ -46,8 +51,12 @@ class ServerSettings(BaseSettings):
     port: int = Field(8000, ge=0, le=65535, description="TCP port (0: any free port)")
     db: Path = Field(Path("data/grasper.sqlite"), description="SQLite file of the trial log")
     token: SecretStr | None = Field(None, description="bearer token for mutations and streams")
-    gantry_port: str | None = Field(None, description="serial port of the Marlin gantry")
-    regulator_port: str | None = Field(None, description="serial port of the pressure regulator")
+    gantry_port: str | None = Field(
+        None, description="Marlin gantry port: path, serial:<USB serial number> or pyserial URL"
+    )
+    regulator_port: str | None = Field(
+        None, description="regulator port: path, serial:<USB serial number> or pyserial URL"
+    )
     flush_interval_s: float = Field(0.25, gt=0, le=1.0, description="step log commit period")
     viewer: bool = Field(True, description="serve the viser 3D view")
     viewer_port: int = Field(8080, ge=0, le=65535, description="first port tried by the 3D view")
@@ -92,6 +101,13 @@ class ServerSettings(BaseSettings):
                 "rig 'hardware' needs both serial ports: --gantry PORT --regulator PORT"
                 " (or gantry_port / regulator_port in the config file)"
             )
+        for name in ("gantry_port", "regulator_port"):
+            spec = getattr(self, name)
+            if spec is not None and spec.strip() == SERIAL_PREFIX:
+                raise ValueError(
+                    f"{name} {spec!r} names no USB serial number: write serial:<number>"
+                    " as `grasper devices list` prints it"
+                )
         return self
 
     @property

@@ -22,6 +22,7 @@ from server.db_lock import DatabaseLock
 from server.errors import InvalidTrial, LogUnavailable, RigUnavailable, TrialNotFound
 from server.feeds import Feeds
 from server.models import TrialRequest
+from server.replug import ReplugWatcher
 from server.rig_providers import build_provider
 from server.rig_session import RECONNECT_JOB_ID, ReconnectJob, RigSession
 from server.settings import ServerSettings
@@ -72,6 +73,7 @@ class Supervisor:
             software_version=self.version,
         )
         self._admission = threading.Lock()
+        self.replug: ReplugWatcher | None = None
         self.sessions: dict[str, RigSession] = {
             kind: RigSession(build_provider(kind, settings), self.store) for kind in settings.rigs
         }
@@ -88,12 +90,15 @@ class Supervisor:
                 "trials %s were left unfinished: marked interrupted", sup.interrupted_on_start
             )
         await asyncio.gather(*(s.start() for s in sup.sessions.values()))
+        sup.replug = ReplugWatcher.start(sup)
         # Everything built so far lives as long as the server: keep it out of the
         # collector's generations so that its pauses stay short during trials.
         gc.freeze()
         return sup
 
     async def stop(self) -> None:
+        if self.replug is not None:
+            await self.replug.stop()
         await asyncio.gather(
             *(s.close("the server shut down during this trial") for s in self.sessions.values())
         )

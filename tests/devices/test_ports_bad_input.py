@@ -31,7 +31,7 @@ async def test_a_regular_file_is_not_a_serial_device(tmp_path: Path) -> None:
         NotConnected, match=rf"gantry port '{log}' is not a serial device: it is a regular file"
     ):
         await MarlinGantry(str(log), timeouts=FAST_TIMEOUTS).connect()
-    with pytest.raises(NotConnected, match="regulator port .* is not a serial device"):
+    with pytest.raises(NotConnected, match=r"regulator port .* is not a serial device"):
         await PneumaticRegulator(str(tmp_path)).connect()  # a directory
     assert log.read_text() == "ok\n"  # nothing was written to it
 
@@ -95,3 +95,12 @@ async def test_a_regulator_port_answering_another_protocol_fails_and_the_rig_is_
     assert "bytes were received" in message and "is this the regulator's port?" in message
     assert not rig.connected and rig.failure is failure.value
     assert gantry_log[-1] == "M410" and not any(c.startswith("G1") for c in gantry_log)
+
+
+async def test_a_regulator_that_never_answers_times_out_naming_the_port() -> None:
+    with RawPty() as dead:
+        driver = PneumaticRegulator(dead.path, reply_timeout_s=0.1)
+        unanswered = rf"{dead.path} sent no frame.*nothing was received"
+        with pytest.raises(DeviceTimeout, match=unanswered):
+            await driver.connect(banner_s=0.05)
+        assert not driver.connected
