@@ -148,3 +148,15 @@ def test_listing_without_ports_given_lists_what_pyserial_finds() -> None:
     found = json.loads(out.stdout)["ports"]
     assert [p["device"] for p in found] == [p.device for p in list_ports()]
     assert all(os.path.exists(p["device"]) for p in found)
+
+
+def test_the_bring_up_cli_takes_a_port_by_serial_number() -> None:
+    out = subprocess.run(
+        [*GRASPER, "gantry", "--port", "serial:absent-7", "position"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert out.returncode == 4, out.stderr  # not connected: no such device now
+    error = json.loads(out.stderr)
+    assert error["error"] == "NotConnected" and "serial number 'absent-7'" in error["message"]
