@@ -14,12 +14,12 @@ from dataclasses import replace
 import pytest
 
 from devices.errors import BoardReset, NotHomed
-from devices.hardware_rig import HardwareRig, HardwareRigSettings
 from devices.marlin.driver import MarlinGantry
 from devices.regulator.protocol import Action, Port
 from devices.rig import Command
 from devices.virtual_hardware import VirtualHardware
 from tests.devices.conftest import FAST_MARLIN, FAST_REGULATOR, FAST_TIMEOUTS, executed
+from tests.devices.test_hardware_rig import make_rig
 
 HANDSHAKE = ["M110 N0", "M115", "G90", "M114"]
 MOVES = ("G0", "G1")
@@ -77,15 +77,8 @@ async def test_the_open_resets_the_board_so_moves_need_homing_first(
 async def test_a_rig_reset_mid_trial_goes_safe_and_never_moves_before_homing(
     hardware: VirtualHardware,
 ) -> None:
-    settings = HardwareRigSettings(jaw_timeout_s=2.0, home_on_connect=False)
-    rig = HardwareRig.from_ports(
-        hardware.ports.gantry,
-        hardware.ports.regulator,
-        kind="virtual",
-        settings=settings,
-        gantry_timeouts=FAST_TIMEOUTS,
-        regulator_timeout_s=0.15,
-    )
+    rig = make_rig(hardware)
+    rig.settings = replace(rig.settings, home_on_connect=False)
     await rig.gantry.connect()
     await rig.gantry.home()
     await rig.connect()
