@@ -38,6 +38,12 @@ class Firmwares:
         assert self.process.stdout is not None
         self.ports: dict[str, str] = json.loads(self.process.stdout.readline())
 
+    def arm(self, spec: str) -> None:
+        assert self.process.stdin is not None and self.process.stdout is not None
+        self.process.stdin.write(spec + "\n")
+        self.process.stdin.flush()
+        assert json.loads(self.process.stdout.readline())["armed"] is True
+
     def unplug(self) -> None:
         self.process.terminate()
         self.process.wait(10)
@@ -134,6 +140,42 @@ def test_an_unplugged_rig_is_reported_and_reconnected_with_backoff_when_it_is_ba
                 30,
             )
             c.post(f"/trials/{trial_id}/abort")
+    finally:
+        server.stop()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_a_board_reset_mid_trial_ends_it_naming_the_reset_and_the_rig_rehomes(
+    tmp_path: Path, boards: list[Firmwares]
+) -> None:
+    boards.append(Firmwares())
+    ports = boards[0].ports
+    server = ServerProcess(
+        tmp_path / "log.sqlite",
+        *("--rig", "hardware", "--gantry", ports["gantry"], "--regulator", ports["regulator"]),
+    ).start()
+    try:
+        with server.client() as c:
+            wait_for("the start-up connect", lambda: hardware_rig(c)["connected"], 60)
+            trial_id = c.post("/trials", json={"rig": "hardware"}).json()["id"]
+            wait_for(
+                "the trial's first steps",
+                lambda: len(c.get(f"/trials/{trial_id}/steps").json()["steps"]) >= 3,
+                30,
+            )
+            boards[0].arm("gantry.board_reset")
+            wait_for(
+                "the trial's end",
+                lambda: c.get(f"/trials/{trial_id}").json()["status"] != "running",
+                20,
+            )
+            ended = c.get(f"/trials/{trial_id}").json()
+            assert ended["status"] == "failed", ended
+            assert ended["reason"].startswith(f"BoardReset: the gantry on {ports['gantry']} reset")
+            assert not hardware_rig(c)["connected"]
+            back = c.post("/rig/hardware/reconnect", timeout=60)  # homes before anything moves
+            assert back.status_code == 200 and back.json()["connected"], back.text
     finally:
         server.stop()
 
