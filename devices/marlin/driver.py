@@ -22,8 +22,8 @@ and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``). A boar
 printed ``start`` (mid-session, or on open: the DTR reset) believes it is at 0, 0, 0
 wherever the carriage is: every move (G0/G1) is refused with ``NotHomed`` until ``home``
 (G28) completes; ``position_lost`` says why. A board that answers without a banner did not
-reset and keeps what it knew. After ``Error:Printer halted`` every operation raises ``DeviceHalted``
-until the port is reopened (which resets the board).
+reset and keeps what it knew. After ``Error:Printer halted`` every operation raises
+``DeviceHalted`` until the port is reopened (which resets the board).
 """
 
 from __future__ import annotations

@@ -106,10 +106,15 @@ def _check_is_serial(device: str, what: str) -> None:
         mode = os.stat(device).st_mode
     except OSError:
         return  # missing or unreadable: the open says why
-    if not stat.S_ISCHR(mode):
-        kind = "a directory" if stat.S_ISDIR(mode) else "a regular file"
-        kind = kind if stat.S_ISDIR(mode) or stat.S_ISREG(mode) else "not a character device"
-        raise NotConnected(f"{what} is not a serial device: it is {kind}")
+    if stat.S_ISCHR(mode):
+        return
+    if stat.S_ISDIR(mode):
+        kind = "a directory"
+    elif stat.S_ISREG(mode):
+        kind = "a regular file"
+    else:
+        kind = "not a character device"
+    raise NotConnected(f"{what} is not a serial device: it is {kind}")
 
 
 def _open_failure(exc: BaseException) -> str:
