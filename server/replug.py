@@ -3,14 +3,14 @@ backoff, once the device is back, without restarting the server.
 
 Every ``poll_s`` it checks that both configured ports are present: a path (or udev
 symlink) that exists, or a ``serial:<number>`` that some USB device has now (so a board
-replugged under another name is found). When one vanishes it records an ``unplugged``
-event and sets the session's ``last_error`` (``GET /rig`` shows both, with
-``connected: false``: the drivers noticed the lost port). A trial running then fails on
-its own with the error and the rig makes itself safe; an idle rig is already in its safe
-state (every trial and control ends with the rig stopped). Once every port is back it
-calls ``Supervisor.reconnect`` (a job of the rig's session, never overlapping a trial)
-after 1 s, then 2, 4, ... up to 30 s between attempts, and records ``reconnected`` (or
-each failed attempt as ``reconnect_failed``).
+replugged under another name is found). When one vanishes: a running trial fails on its
+own with the driver's error and the rig makes itself safe; an idle rig is e-stopped (what
+is still there is made safe: muscle vented, jaws held; the e-stop event says what could not
+be reached). It records an ``unplugged`` event and sets the session's ``last_error``
+(``GET /rig`` shows both, with ``connected: false``: the drivers noticed the lost port).
+Once every port is back it calls ``Supervisor.reconnect`` (a job of the rig's session,
+never overlapping a trial) after 1 s, then 2, 4, ... up to 30 s between attempts, and
+records ``reconnected`` (or each failed attempt as ``reconnect_failed``).
 """
 
 from __future__ import annotations
@@ -90,6 +90,11 @@ class ReplugWatcher:
             self._next_try = None
             if self.lost is None:
                 self.lost = " and ".join(missing)
+                if session.state() == (None, []):  # idle: nothing else would make it safe
+                    try:
+                        await self.sup.estop(self.kind)
+                    except Exception:  # recorded as the e-stop's failure; the loss still is
+                        log.exception("e-stop of rig %s after an unplug", self.kind)
                 detail = f"{self.lost} vanished (unplugged?); the rig is disconnected"
                 session.last_error = detail
                 self.sup.store.record_event(self.kind, "unplugged", None, detail)

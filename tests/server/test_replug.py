@@ -126,8 +126,8 @@ def test_an_unplugged_rig_is_reported_and_reconnected_with_backoff_when_it_is_ba
             wait_for("the reconnect", lambda: events(c)[0]["kind"] == "reconnected", 60)
             assert hardware_rig(c)["connected"]
             kinds = [e["kind"] for e in events(c)]
-            assert kinds[0] == "reconnected" and kinds[-1] == "unplugged", kinds
-            assert set(kinds[1:-1]) == {"reconnect_failed"}, kinds
+            assert kinds[0] == "reconnected" and kinds[-2:] == ["unplugged", "estop"], kinds
+            assert set(kinds[1:-2]) == {"reconnect_failed"}, kinds
             assert "grasper-gantry" in events(c)[0]["detail"]
             assert hardware_rig(c)["last_error"] is None
 
