@@ -1,7 +1,9 @@
 """``grasper serve``: the supervisor service (REST, WebSocket, dashboard, 3D view).
 
 Before anything starts, it binds the HTTP port, takes the database's lock and checks (and
-migrates) the database; any failure there prints one line naming the cause and exits 2.
+migrates) the database; any failure there, or in the supervisor's own start-up (marking
+left-over trials interrupted on a full disk, say), prints one line naming the cause and
+exits 2.
 """
 
 from __future__ import annotations
@@ -132,9 +134,10 @@ def serve(
         f"grasper: dashboard on http://{settings.host}:{bound_port}  rigs:"
         f" {', '.join(settings.rigs)}  log: {settings.db}"
     )
+    app = create_app(settings)
     server = uvicorn.Server(
         uvicorn.Config(
-            create_app(settings),
+            app,
             log_level="info",
             http="h11",
             h11_max_incomplete_event_size=MAX_HEADER_BYTES,
@@ -146,9 +149,15 @@ def serve(
         server.run(sockets=[sock])
     except KeyboardInterrupt:
         pass  # uvicorn re-raises the SIGINT it handled; the shutdown has completed
+    except SystemExit:
+        pass  # uvicorn exits 3 when the start-up failed: the check below says why, exit 2
     finally:
         lock.release()
     if not server.started:
+        if app.state.startup_refused is not None:  # the supervisor's own start-up failed
+            typer.secho(
+                f"grasper serve: {app.state.startup_refused}", fg=typer.colors.RED, err=True
+            )
         raise typer.Exit(2)
 
 

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,16 +32,30 @@ def serve_command(*args: str) -> list[str]:
     return [sys.executable, "-c", LAUNCH, *args]
 
 
-def run_serve(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
-    """``grasper serve ARGS`` expected to exit by itself (a refused start)."""
+def run_serve(
+    *args: str, timeout: float = 60.0, file_size_limit: int | None = None
+) -> subprocess.CompletedProcess[str]:
+    """``grasper serve ARGS`` expected to exit by itself (a refused start); ``file_size_limit``:
+    its RLIMIT_FSIZE (bytes per file), a full disk."""
+    limit = None if file_size_limit is None else _file_size_limiter(file_size_limit)
     return subprocess.run(
-        serve_command(*args), cwd=ROOT, capture_output=True, text=True, timeout=timeout
+        serve_command(*args),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        preexec_fn=limit,
     )
 
 
-def refused_start(*args: str) -> str:
+def _file_size_limiter(limit: int) -> Callable[[], None]:
+    """In the child: writes beyond ``limit`` fail with EFBIG (Python ignores SIGXFSZ)."""
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+
+def refused_start(*args: str, file_size_limit: int | None = None) -> str:
     """Run ``grasper serve ARGS`` expecting a refusal (exit 2, no traceback); its stderr."""
-    result = run_serve("--port", "0", "--no-viewer", *args)
+    result = run_serve("--port", "0", "--no-viewer", *args, file_size_limit=file_size_limit)
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     return result.stderr
@@ -93,7 +108,9 @@ class ServerProcess:
                 env=self.env,
                 stdout=log,
                 stderr=subprocess.STDOUT,
-                preexec_fn=self._limit_file_size if self.file_size_limit else None,
+                preexec_fn=_file_size_limiter(self.file_size_limit)
+                if self.file_size_limit
+                else None,
             )
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -105,11 +122,6 @@ class ServerProcess:
             except httpx.TransportError:
                 time.sleep(0.1)
         raise TimeoutError(f"server did not come up: {self.log.read_text()[-3000:]}")
-
-    def _limit_file_size(self) -> None:
-        """In the child: writes beyond the limit fail with EFBIG (Python ignores SIGXFSZ)."""
-        assert self.file_size_limit is not None
-        resource.setrlimit(resource.RLIMIT_FSIZE, (self.file_size_limit, self.file_size_limit))
 
     def kill(self) -> None:
         """SIGKILL: the process gets no chance to clean up."""

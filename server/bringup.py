@@ -1,4 +1,5 @@
-"""Bring-up controls (home, jog, go to, set a pressure, vent, prepare the jaws) as rig jobs.
+"""Bring-up controls (home, jog, go to, set a pressure, vent, prepare the jaws) and the idle
+rig's reading (``read``: position and pressures, nothing sent but queries) as rig jobs.
 
 Each control is one short job of the rig's session, so it cannot overlap a trial or a
 calibration run and e-stop ends it. It drives the gantry and the regulator through their
@@ -6,10 +7,13 @@ drivers, whose limits refuse an out-of-range target or set-point before anything
 (``SafetyLimitExceeded``); targets are also held to the rig's workspace, as a trial's are.
 The answer lists what was actually sent and the position and pressures read afterwards.
 
-The virtual rig is built per job (its board homes to the default task's start, so a jog
-starts there); the hardware rig is the persistent one. A control that changed the
-pneumatics leaves the hardware rig to be reconnected (vent, home, prepare the jaws)
-before the next trial, so a trial never starts from a bring-up's pressures.
+The virtual rig's bring-up rig (its board homes to the default task's start) is kept open
+between controls, so jogs accumulate, until a trial takes the rig, a fault or an e-stop
+ends it, or it idles (``server.rig_providers.BRINGUP_IDLE_S``); the hardware rig is the
+persistent one. A control that changed the pneumatics leaves the hardware rig to be
+reconnected (vent, home, prepare the jaws) before the next trial, so a trial never starts
+from a bring-up's pressures. A read never connects or homes the hardware rig: it reads
+the open drivers, or is refused when they are not connected.
 """
 
 from __future__ import annotations
@@ -24,15 +28,17 @@ from devices.errors import DeviceError, SafetyLimitExceeded
 from devices.hardware_rig import HardwareRig
 from devices.regulator.driver import Pressures, SentFrame
 from devices.regulator.protocol import Port
+from devices.rig import Rig
 from server.errors import BringupFailed, BringupRefused, ServerError
-from server.rig_providers import RigProvider
+from server.rig_providers import RigProvider, VirtualProvider
 from server.rig_session import JobContext
 from sim.task import TaskSpec
 
 Vec3 = tuple[float, float, float]
-Action = Literal["home", "jog", "goto", "pressure", "vent", "prepare_jaws"]
+Action = Literal["home", "jog", "goto", "pressure", "vent", "prepare_jaws", "read"]
 PORTS = {"muscle": Port.MUSCLE, "jaw1": Port.JAW1, "jaw2": Port.JAW2, "jaw3": Port.JAW3}
-MOTION: tuple[Action, ...] = ("home", "jog", "goto")
+MOTION: tuple[Action, ...] = ("home", "jog", "goto", "read")
+"""Actions that leave the pneumatics as they were (``read`` changes nothing)."""
 _ids = itertools.count(1)
 
 
@@ -62,10 +68,11 @@ class BringupJob:
         """Run the control; the result is set once the rig is released (the job's end)."""
         rig = None
         clean = True
+        keep = False  # it ended well or was refused: the virtual rig stays open
         outcome: dict[str, Any] | ServerError
         try:
             _check(ctx)
-            acquired = await provider.acquire(TaskSpec())
+            acquired = await _acquire(provider, self.control.action)
             if not isinstance(acquired, HardwareRig):
                 await provider.release(acquired, clean=True)
                 raise BringupFailed("bring-up controls need the virtual or hardware rig")
@@ -76,11 +83,12 @@ class BringupJob:
             _check(ctx)
             outcome = await _outcome(rig, provider.kind, self.control, sent)
             _check(ctx)  # an e-stop during the move: the control ended, not finished
+            keep = True
         except ServerError as exc:  # not a serial rig, or ended by e-stop / abort
             clean = False
             outcome = exc
         except SafetyLimitExceeded as exc:
-            clean = True  # refused before sending: the rig is as it was
+            clean = keep = True  # refused before sending: the rig is as it was
             outcome = BringupRefused(str(exc), action=self.control.action)
         except (DeviceError, OSError) as exc:
             clean = False
@@ -91,14 +99,28 @@ class BringupJob:
             outcome = BringupFailed(failure, action=self.control.action)
         finally:
             if rig is not None:
-                await provider.release(rig, clean=clean)
+                await self._let_go(provider, rig, clean=clean, keep=keep)
         if isinstance(outcome, ServerError):
             self.result.set_exception(outcome)
         else:
             self.result.set_result(outcome)
 
+    async def _let_go(
+        self, provider: RigProvider, rig: HardwareRig, *, clean: bool, keep: bool
+    ) -> None:
+        """Keep the virtual rig open (or drop it after a fault); release the hardware rig."""
+        if isinstance(provider, VirtualProvider):
+            if keep:
+                provider.keep()
+            else:
+                await provider.release(rig, clean=False)  # the next control builds a new one
+        elif self.control.action != "read" or not keep:
+            await provider.release(rig, clean=clean)
+
     async def _apply(self, rig: HardwareRig) -> list[str]:
         c, gantry, regulator = self.control, rig.gantry, rig.regulator
+        if c.action == "read":
+            return []
         if c.action == "home":
             return [await gantry.home()]
         if c.action in ("jog", "goto"):
@@ -116,6 +138,18 @@ class BringupJob:
         )
         jaws = ", ".join(f"{p:.3f}" for p in held.jaws)
         return [f"jaws inflated to {s.jaw_target_psig:g} psig and held (psig: {jaws})"]
+
+
+async def _acquire(provider: RigProvider, action: Action) -> Rig:
+    """The rig a control runs on: the virtual rig's kept one, or the provider's rig."""
+    if isinstance(provider, VirtualProvider):
+        return await provider.bringup_rig()
+    if action != "read":
+        return await provider.acquire(TaskSpec())
+    rig = provider.current  # the hardware rig as it is: a read never reconnects or homes
+    if not isinstance(rig, HardwareRig) or not rig.connected:
+        raise BringupFailed(f"rig {provider.kind!r} is not connected: nothing to read")
+    return rig
 
 
 def _check(ctx: JobContext) -> None:

@@ -20,6 +20,15 @@ APPLICATION_ID = 0x534E5347
 """``PRAGMA application_id`` of every trial log ("SNSG"), set when the file is created."""
 _checked: dict[Path, str] = {}
 """What this process found when it checked a file (the check reads the whole file)."""
+CORRUPTION_CODES = frozenset({sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB})
+
+
+def is_corruption(exc: BaseException) -> bool:
+    """True for SQLite's "database disk image is malformed" and "file is not a database"."""
+    if not isinstance(exc, sqlite3.DatabaseError):
+        return False
+    code = getattr(exc, "sqlite_errorcode", None)
+    return (code is not None and code & 0xFF in CORRUPTION_CODES) or "malformed" in str(exc)
 
 
 def check(path: Path) -> str:

@@ -5,7 +5,9 @@
 - ``virtual``: per trial, the virtual firmwares on pseudo-terminals in this process
   (``devices.virtual_hardware.VirtualHardware``) acting on a ``sim.virtual_world.SimWorld`` of the
   trial's task, and a ``HardwareRig`` opened on their ports: every byte of the hardware
-  path runs against physics.
+  path runs against physics. The bring-up controls' rig (``bringup_rig``) is kept open
+  between controls, so that jogs accumulate, until a trial acquires the rig, the server
+  shuts down or it has been left alone for ``BRINGUP_IDLE_S``.
 - ``hardware``: one ``HardwareRig`` on the configured serial ports, opened at start-up and
   kept across trials (homing is slow); reopened if it dropped.
 
@@ -14,6 +16,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from dataclasses import replace
 from typing import Protocol
@@ -29,6 +32,8 @@ from sim.task import TaskSpec
 from sim.virtual_world import SimWorld
 
 log = logging.getLogger(__name__)
+BRINGUP_IDLE_S = 300.0
+"""A kept virtual bring-up rig is closed after this long without a control or a read."""
 
 
 class RigProvider(Protocol):
@@ -143,8 +148,43 @@ class VirtualProvider(_PerTrialProvider):
         )
         self._hardware: VirtualHardware | None = None
         self._world: SimWorld | None = None
+        self._kept: HardwareRig | None = None
+        self._idle: asyncio.TimerHandle | None = None
+        self._idle_close: asyncio.Task[None] | None = None
+
+    async def bringup_rig(self) -> HardwareRig:
+        """The kept bring-up rig if it is still usable (not stopped), else a new one."""
+        await self._end_idle()
+        kept = self._kept
+        usable = kept is not None and kept.connected and not kept.gantry.latched
+        if kept is not None and usable and kept is self._current:
+            return kept
+        rig = await self.acquire(TaskSpec())
+        assert isinstance(rig, HardwareRig)
+        self._kept = rig
+        return rig
+
+    def keep(self) -> None:
+        """After a bring-up control: leave its rig open, closing it if it stays idle."""
+        loop = asyncio.get_running_loop()
+        self._idle = loop.call_later(BRINGUP_IDLE_S, self._close_idle)
+
+    def _close_idle(self) -> None:
+        self._idle = None
+        self._idle_close = asyncio.ensure_future(self._shutdown())
+
+    async def _end_idle(self) -> None:
+        """Stop the idle timer, or let an idle close that has begun finish."""
+        if self._idle is not None:
+            self._idle.cancel()
+            self._idle = None
+        if self._idle_close is not None:
+            await self._idle_close
+            self._idle_close = None
 
     async def acquire(self, task: TaskSpec, *, force_sensing: ForceSensing = "contact") -> Rig:
+        await self._end_idle()
+        await self._shutdown()  # a kept bring-up rig gives way
         muscle = self._calibrations().muscle
         settings = replace(self.settings, calibration=muscle)
         self._world = SimWorld(task, self.settings.frame, muscle=muscle)
@@ -170,7 +210,7 @@ class VirtualProvider(_PerTrialProvider):
 
     async def _shutdown(self) -> None:
         rig, hardware, world = self._current, self._hardware, self._world
-        self._current = self._hardware = self._world = None
+        self._current = self._hardware = self._world = self._kept = None
         try:
             if rig is not None:
                 await rig.close()
@@ -181,6 +221,7 @@ class VirtualProvider(_PerTrialProvider):
                 world.close()
 
     async def close(self) -> None:
+        await self._end_idle()
         await self._shutdown()
 
 

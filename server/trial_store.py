@@ -10,6 +10,12 @@ A write that fails (disk full, I/O error) raises ``LogUnavailable`` naming the f
 a trial's final outcome: that is kept in memory, shown by every read, and written by the
 next write that succeeds (or, if none does before a restart, the trial becomes
 ``interrupted`` at the next start, like any trial a dead server left running).
+
+A read or a write that meets a corrupt page (``database disk image is malformed``) marks
+the log corrupt for good (``failure`` says so, naming the file): from then on every write
+is refused with ``LogUnavailable`` (503), since writing to a damaged file can only spread the
+damage; the next start refuses the file after its ``quick_check``. There is no periodic
+scan: ``quick_check`` reads the whole file, so the damage is found where it is met.
 """
 
 from __future__ import annotations
@@ -82,13 +88,40 @@ class TrialStore:
         self._readers: list[sqlite_utils.Database] = []
         self._unrecorded: dict[int, dict[str, Any]] = {}
         """Final outcomes that could not be written yet (trial id -> column values)."""
-        self.failure: str | None = None
-        """Why the last write failed; None while writes succeed."""
+        self._write_failure: str | None = None
+        self._corruption: str | None = None
+
+    @property
+    def failure(self) -> str | None:
+        """Why the log cannot be written now: corrupt (for good), or the last write failed."""
+        return self._corruption or self._write_failure
+
+    def note_corruption(self, exc: BaseException) -> str:
+        """Remember that the file is corrupt (``exc`` met it); the reason, naming the file."""
+        if self._corruption is None:
+            self._corruption = (
+                f"the trial log {self.path} is corrupt ({exc}): it is no longer written;"
+                " restore it from a backup or start the server with another --db"
+            )
+            log.error("%s", self._corruption)
+        return self._corruption
+
+    @contextmanager
+    def _reading(self) -> Iterator[None]:
+        """A read that meets corruption marks the log corrupt and raises ``LogUnavailable``."""
+        try:
+            yield
+        except sqlite3.DatabaseError as exc:
+            if not dbmod.is_corruption(exc):
+                raise
+            raise LogUnavailable(self.note_corruption(exc)) from None
 
     @contextmanager
     def _writing(self) -> Iterator[sqlite_utils.Database]:
         """The write connection, under the lock; a failed write becomes ``LogUnavailable``."""
         with self._lock:
+            if self._corruption is not None:
+                raise LogUnavailable(self._corruption)
             try:
                 yield self._db
                 for trial_id, values in list(self._unrecorded.items()):
@@ -97,9 +130,11 @@ class TrialStore:
             except sqlite3.Error as exc:
                 if self._db.conn.in_transaction:
                     self._db.conn.rollback()
-                self.failure = f"the trial log {self.path} cannot be written: {exc}"
-                raise LogUnavailable(self.failure) from None
-            self.failure = None
+                if dbmod.is_corruption(exc):
+                    raise LogUnavailable(self.note_corruption(exc)) from None
+                self._write_failure = f"the trial log {self.path} cannot be written: {exc}"
+                raise LogUnavailable(self._write_failure) from None
+            self._write_failure = None
 
     def _write_outcome(self, trial_id: int, values: dict[str, Any]) -> None:
         self._db.execute(
@@ -139,7 +174,10 @@ class TrialStore:
         return reader
 
     def _one(self, trial_id: int, db: sqlite_utils.Database | None = None) -> TrialRow | None:
-        rows = list((db or self._reader()).query("SELECT * FROM trials WHERE id = ?", [trial_id]))
+        with self._reading():
+            rows = list(
+                (db or self._reader()).query("SELECT * FROM trials WHERE id = ?", [trial_id])
+            )
         return self._with_outcome(TrialRow.from_record(rows[0])) if rows else None
 
     def create(self, rig: str, config: dict[str, Any], *, status: str = "queued") -> TrialRow:
@@ -167,11 +205,14 @@ class TrialStore:
             params.append(rig)
         clause = f"WHERE {' AND '.join(where)}" if where else ""
         db = self._reader()
-        total = db.execute(f"SELECT count(*) FROM trials {clause}", params).fetchone()[0]
-        rows = db.query(
-            f"SELECT * FROM trials {clause} ORDER BY id DESC LIMIT ? OFFSET ?",
-            [*params, limit, offset],
-        )
+        with self._reading():
+            total = db.execute(f"SELECT count(*) FROM trials {clause}", params).fetchone()[0]
+            rows = list(
+                db.query(
+                    f"SELECT * FROM trials {clause} ORDER BY id DESC LIMIT ? OFFSET ?",
+                    [*params, limit, offset],
+                )
+            )
         return [self._with_outcome(TrialRow.from_record(r)) for r in rows], int(total)
 
     def set_running(self, trial_id: int) -> None:
@@ -245,18 +286,20 @@ class TrialStore:
             )
 
     def events(self, rig: str, limit: int = 20) -> list[dict[str, Any]]:
-        return list(
-            self._reader().query(
-                "SELECT * FROM rig_events WHERE rig = ? ORDER BY id DESC LIMIT ?", [rig, limit]
+        with self._reading():
+            return list(
+                self._reader().query(
+                    "SELECT * FROM rig_events WHERE rig = ? ORDER BY id DESC LIMIT ?", [rig, limit]
+                )
             )
-        )
 
     def step_count(self, trial_id: int) -> int:
-        row = (
-            self._reader()
-            .execute("SELECT count(*) FROM steps WHERE trial_id = ?", [trial_id])
-            .fetchone()
-        )
+        with self._reading():
+            row = (
+                self._reader()
+                .execute("SELECT count(*) FROM steps WHERE trial_id = ?", [trial_id])
+                .fetchone()
+            )
         return int(row[0])
 
     def steps(
@@ -283,7 +326,8 @@ class TrialStore:
             params.append(t_to)
         sql += " ORDER BY seq LIMIT ?"
         params.append(limit)
-        rows = self._reader().execute(sql, params).fetchall()
+        with self._reading():
+            rows = self._reader().execute(sql, params).fetchall()
         return [from_db(r) for r in rows]
 
     def iter_step_rows(self, trial_id: int, batch: int = 2000) -> Iterator[tuple[Any, ...]]:
@@ -292,11 +336,12 @@ class TrialStore:
         try:
             last = -1
             while True:
-                rows = conn.execute(
-                    f"SELECT {_STEP_SELECT} FROM steps WHERE trial_id = ? AND seq > ?"
-                    " ORDER BY seq LIMIT ?",
-                    [trial_id, last, batch],
-                ).fetchall()
+                with self._reading():  # a corrupt page cuts the export, and is remembered
+                    rows = conn.execute(
+                        f"SELECT {_STEP_SELECT} FROM steps WHERE trial_id = ? AND seq > ?"
+                        " ORDER BY seq LIMIT ?",
+                        [trial_id, last, batch],
+                    ).fetchall()
                 if not rows:
                     return
                 yield from rows

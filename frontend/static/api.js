@@ -3,8 +3,9 @@ export function token() { return sessionStorage.getItem("grasper-token") || ""; 
 
 export function setToken(value) { sessionStorage.setItem("grasper-token", value); }
 
-export function headers(json) {
-  const h = json ? { "Content-Type": "application/json" } : {};
+// `type`: true for a JSON body, a content type for another body, false for none.
+export function headers(type) {
+  const h = type ? { "Content-Type": type === true ? "application/json" : type } : {};
   if (token()) h.Authorization = `Bearer ${token()}`;
   return h;
 }

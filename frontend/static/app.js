@@ -1,5 +1,6 @@
 // The dashboard: trials list, start / abort / e-stop, one trial or a comparison per address
-// (/?trial=ID, /?compare=ID,ID&align=N), live and replayed plots, tables and the note.
+// (/?trial=ID, /?compare=ID,ID&align=N, either with &neurons=a,b: the explorer's selection),
+// live and replayed plots, tables and the note.
 import { api, describe, send, setToken, token } from "/static/api.js";
 import { Chart } from "/static/charts.js";
 import { StartForm } from "/static/form.js";
@@ -29,10 +30,12 @@ const view = {
     return state.ids.map((id) => state.open.get(id)).filter((d) => d && d.trial)
       .map((data) => ({ data, offset: state.align ? data.onset(state.align) ?? 0 : 0 }));
   },
+  // Every shown trial's phases (run k of a comparison is band row k).
   bands() {
-    const first = this.runs()[0];
-    if (!first) return [];
-    return first.data.phaseSpans().map((p) => ({ phase: p.phase, start: p.start_t - first.offset, end: p.end_t - first.offset }));
+    return this.runs().map((r) => ({
+      id: r.data.id,
+      spans: r.data.phaseSpans().map((p) => ({ phase: p.phase, start: p.start_t - r.offset, end: p.end_t - r.offset })),
+    }));
   },
   onCursor(t) {
     $("view").dataset.cursor = t;
@@ -150,15 +153,20 @@ function show(ids, push = true) {
   state.cursorT = null;
   for (const [id, data] of state.open) if (!ids.includes(id)) { data.close(); state.open.delete(id); }
   ids.forEach(dataFor);
-  if (push) {
-    const query = ids.length > 1 ? `?compare=${ids.join(",")}${state.align ? `&align=${state.align}` : ""}`
-      : ids.length ? `?trial=${ids[0]}` : "";
-    history.pushState(null, "", `/${query}`);
-  }
+  if (push) history.pushState(null, "", address());
   if (ids.length === 1) loadNote(ids[0]);
   if (!ids.length) $("trial-title").textContent = "No trial selected: pick one in the list or start one";
   schedule(true);
   list.render();
+}
+
+// The address of what is shown: the trial or the comparison, and the selected neurons.
+function address() {
+  const ids = state.ids;
+  const parts = ids.length > 1 ? [`compare=${ids.join(",")}`, ...(state.align ? [`align=${state.align}`] : [])]
+    : ids.length ? [`trial=${ids[0]}`] : [];
+  if (state.selected.length) parts.push(`neurons=${state.selected.map(encodeURIComponent).join(",")}`);
+  return `/${parts.length ? `?${parts.join("&")}` : ""}`;
 }
 
 function fromAddress() {
@@ -166,7 +174,10 @@ function fromAddress() {
   const ids = (q.get("compare") || q.get("trial") || "").split(",").map(Number).filter((n) => Number.isInteger(n) && n > 0);
   state.align = Number(q.get("align")) || 0;
   $("align").value = String(state.align);
-  show([...new Set(ids)], false);
+  state.ids = [...new Set(ids)];
+  state.network.select((q.get("neurons") || "").split(",").filter(Boolean));
+  if (state.selected.length) $("explorer-box").open = true;
+  show(state.ids, false);
 }
 
 function toggleCompare(id) {
@@ -230,10 +241,12 @@ async function abortShown() {
 }
 
 async function init() {
-  const [health, network] = await Promise.all([api("/health"), api("/controller/network")]);
+  const [health, network, versions] = await Promise.all([api("/health"), api("/controller/network"), api("/controller/versions")]);
+  form.fillControllers(versions);
   state.phaseNames = network.phases.map((p) => p.name);
   state.network = new NetworkView($("explorer"), $("diagram"), network, (names) => {
     state.selected = names;
+    history.replaceState(null, "", address());
     schedule(true);
   });
   $("align").innerHTML = `<option value="0">time</option>` +

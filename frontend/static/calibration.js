@@ -1,5 +1,6 @@
 // The calibration wizard: measurements in (file or typed table), fit, figures, save, activate;
 // and the closure-muscle sweep on a rig, step by step. Talks to /calibrations only.
+import { headers, api as request, setToken, token } from "/static/api.js";
 import { drawPlots } from "/static/calibration_plots.js";
 
 const $ = (id) => document.getElementById(id);
@@ -16,16 +17,9 @@ let upload = null; // {text, type}: the file as sent, until the table is edited
 let sweepSocket = null;
 let sweepId = null;
 
-function token() { return sessionStorage.getItem("grasper-token") || ""; }
-
-async function api(path, { method = "GET", body, type } = {}) {
-  const headers = {};
-  if (type) headers["Content-Type"] = type;
-  if (token()) headers.Authorization = `Bearer ${token()}`;
-  const response = await fetch(path, { method, headers, body });
-  const json = response.headers.get("content-type")?.includes("json") ? await response.json() : null;
-  if (!response.ok) throw new Error(json?.message || `${response.status} ${response.statusText}`);
-  return json;
+// api.js's request with this page's shorthand: a body of content type `type`.
+function api(path, { method = "GET", body, type } = {}) {
+  return request(path, { method, body, headers: headers(type) });
 }
 
 function kind() { return $("kind").value; }
@@ -280,7 +274,7 @@ async function startJawRun() {
 
 async function init() {
   $("token").value = token();
-  $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
+  $("token").addEventListener("change", (e) => setToken(e.target.value));
   $("kind").addEventListener("change", () => {
     upload = null; buildTable(); $("fit-step").hidden = true; $("jaw-run-box").hidden = kind() !== "jaw";
   });

@@ -1,13 +1,15 @@
 // One uPlot chart per panel: drag to zoom, double-click to reset, hover read-out in the
 // legend, legend entries that toggle traces, a cursor shared by all charts of the view,
-// phase bands I-IX drawn on the canvas, a threshold line, and a PNG download. Time is the
-// x axis unless the panel names another (axes.x: label, legend, digits, optional range
-// function); a trace may be drawn as points only.
+// phase bands I-IX drawn on the canvas (one row per trial in a comparison), a threshold
+// line, and a PNG download. Time is the x axis unless the panel names another (axes.x:
+// label, legend, digits, optional range function); a trace may be drawn as points only.
 import uPlot from "/vendor/uplot/uPlot.esm.js";
 import { COMMANDED_DASH, RUN_DASHES, roman } from "/static/palette.js";
 
 const HEIGHT = 210;
 const BAND_FILL = ["rgba(120,144,156,0.13)", "rgba(120,144,156,0.04)"];
+const ROW_FILL = ["rgba(120,144,156,0.38)", "rgba(120,144,156,0.16)"];
+const BAND_ROW = 14;
 
 function fmt(v) {
   if (v == null || Number.isNaN(v)) return "–";
@@ -15,20 +17,44 @@ function fmt(v) {
   return a >= 100 ? v.toFixed(1) : a >= 1 ? v.toFixed(2) : v.toFixed(3);
 }
 
-function bandsHook(view) {
+// Where each trial's phase bands go: the whole plot for one trial; in a comparison one row
+// per trial along the top (the first trial's on top).
+function bandRows(u, count) {
+  const { top, height } = u.bbox;
+  if (count <= 1) return [{ top, height }];
+  const h = Math.min(BAND_ROW * (devicePixelRatio || 1), height / count);
+  return Array.from({ length: count }, (_, k) => ({ top: top + k * h, height: h }));
+}
+
+// Shade the phases; in a comparison also mark each trial's phase onsets across the plot in
+// that trial's line style. The element's data-bands says what was drawn ("id:bands,...").
+function bandsHook(view, element) {
   return (u) => {
     const { ctx, bbox } = u;
+    const runs = view.bands();
+    const rows = bandRows(u, runs.length);
+    const px = devicePixelRatio || 1;
     ctx.save();
     ctx.beginPath();
     ctx.rect(bbox.left, bbox.top, bbox.width, bbox.height);
     ctx.clip();
-    view.bands().forEach((b, k) => {
+    runs.forEach((run, r) => run.spans.forEach((b, k) => {
       const x0 = u.valToPos(b.start, "x", true);
       const x1 = Math.max(u.valToPos(b.end, "x", true), x0 + 2);
-      ctx.fillStyle = BAND_FILL[k % 2];
-      ctx.fillRect(x0, bbox.top, x1 - x0, bbox.height);
-    });
+      ctx.fillStyle = (runs.length > 1 ? ROW_FILL : BAND_FILL)[k % 2];
+      ctx.fillRect(x0, rows[r].top, x1 - x0, rows[r].height);
+      if (runs.length > 1) {
+        ctx.strokeStyle = "rgba(55,71,79,0.55)";
+        ctx.lineWidth = px;
+        ctx.setLineDash((RUN_DASHES[r % RUN_DASHES.length] || []).map((d) => d * px));
+        ctx.beginPath();
+        ctx.moveTo(x0, rows[r].top);
+        ctx.lineTo(x0, bbox.top + bbox.height);
+        ctx.stroke();
+      }
+    }));
     ctx.restore();
+    element.dataset.bands = runs.map((run) => `${run.id}:${run.spans.length}`).join(",");
   };
 }
 
@@ -36,19 +62,27 @@ function labelsHook(view, panel) {
   return (u) => {
     const { ctx, bbox } = u;
     const px = devicePixelRatio || 1;
+    const runs = view.bands();
+    const rows = bandRows(u, runs.length);
     ctx.save();
-    ctx.font = `${11 * px}px system-ui, sans-serif`;
+    ctx.font = `${(runs.length > 1 ? 10 : 11) * px}px system-ui, sans-serif`;
     ctx.fillStyle = "#37474f";
     ctx.textAlign = "center";
-    ctx.textBaseline = "top";
-    for (const b of view.bands()) {
-      const x0 = u.valToPos(b.start, "x", true);
-      const x1 = u.valToPos(b.end, "x", true);
-      const mid = (Math.max(x0, bbox.left) + Math.min(x1, bbox.left + bbox.width)) / 2;
-      if (x1 - x0 > 14 * px && mid > bbox.left && mid < bbox.left + bbox.width) {
-        ctx.fillText(roman(b.phase), mid, bbox.top + 2 * px);
+    ctx.textBaseline = runs.length > 1 ? "middle" : "top";
+    runs.forEach((run, r) => {
+      const y = runs.length > 1 ? rows[r].top + rows[r].height / 2 : bbox.top + 2 * px;
+      for (const b of run.spans) {
+        const x0 = u.valToPos(b.start, "x", true);
+        const x1 = u.valToPos(b.end, "x", true);
+        const mid = (Math.max(x0, bbox.left) + Math.min(x1, bbox.left + bbox.width)) / 2;
+        if (x1 - x0 > 14 * px && mid > bbox.left && mid < bbox.left + bbox.width) ctx.fillText(roman(b.phase), mid, y);
       }
-    }
+      if (runs.length > 1) {
+        ctx.textAlign = "right";
+        ctx.fillText(`#${run.id}`, bbox.left + bbox.width - 3 * px, y);
+        ctx.textAlign = "center";
+      }
+    });
     if (panel.threshold) {
       const y = u.valToPos(panel.threshold.value, "y", true);
       ctx.strokeStyle = "#455a64";
@@ -71,7 +105,8 @@ function minRange(bounds) {
 }
 
 export class Chart {
-  // view: { runs(), bands(), selected, syncKey, onCursor(t) }; the element gets data-* for tests.
+  // view: { runs(), bands() ([{id, spans}] per run), selected, syncKey, onCursor(t) }; the
+  // element gets data-* for tests.
   constructor(panel, element, view) {
     this.panel = panel;
     this.element = element;
@@ -122,7 +157,7 @@ export class Chart {
       cursor: { sync: { key: this.view.syncKey, setSeries: false }, drag: { x: true, y: false } },
       legend: { live: true },
       hooks: {
-        drawClear: [bandsHook(this.view)],
+        drawClear: [bandsHook(this.view, this.element)],
         draw: [labelsHook(this.view, this.panel), () => this.drawn()],
         setScale: [(u, key) => { if (key === "x") this.noteScale(u); }],
         setCursor: [(u) => { if (u.cursor.idx != null) this.view.onCursor(u.data[0][u.cursor.idx]); }],

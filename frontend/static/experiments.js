@@ -2,27 +2,14 @@
 // by outcome, success against mass / size / friction / height in bins, the failures by
 // cause, and a failed episode replayed as a trial with one click.
 
+import { api, headers, setToken, token } from "/static/api.js";
+
 const OUTCOME_COLOURS = { success: "#2e7d32", failure: "#c62828", error: "#757575" };
 const BED_HALF_M = 0.255;
 const BINS = 8;
 const EPISODE_PAGE = 5000;
 const $ = (id) => document.getElementById(id);
 const state = { selected: null, experiment: null, episodes: [], ws: null };
-
-function token() { return sessionStorage.getItem("grasper-token") || ""; }
-
-function headers(json) {
-  const h = json ? { "Content-Type": "application/json" } : {};
-  if (token()) h.Authorization = `Bearer ${token()}`;
-  return h;
-}
-
-async function api(path, options = {}) {
-  const response = await fetch(path, options);
-  const body = response.headers.get("content-type")?.includes("json") ? await response.json() : null;
-  if (!response.ok) throw new Error(body?.message || `${response.status} ${response.statusText}`);
-  return body;
-}
 
 function canvas2d(canvas) {
   const ratio = window.devicePixelRatio || 1;
@@ -233,7 +220,7 @@ async function init() {
   if (health.auth_required) {
     $("token-box").hidden = false;
     $("token").value = token();
-    $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
+    $("token").addEventListener("change", (e) => setToken(e.target.value));
   }
   $("experiment-form").addEventListener("submit", start);
   $("abort").addEventListener("click", () => post("abort"));

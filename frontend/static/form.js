@@ -1,5 +1,6 @@
-// The start form: every field of POST /trials (preset or custom object, positions, start
-// position, seed, pneumatics, time limit, real time, queue).
+// The start form: every field of POST /trials (controller version, grasp mode and its
+// parameters, preset or custom object, positions, start position, seed, pneumatics, time
+// limit, real time, queue).
 import { describe, send } from "/static/api.js";
 
 const vec = (f, prefix) => ["x", "y", "z"].map((a) => Number(f.get(`${prefix}${a}`)));
@@ -20,6 +21,8 @@ export function requestBody(form) {
       : f.get("object"),
     object_position: vec(f, "o"),
     target_position: vec(f, "t"),
+    ...(f.get("controller") ? { controller: f.get("controller") } : {}),
+    ...(f.get("grasp_mode") ? { grasp_mode: f.get("grasp_mode") } : {}),
     seed: Number(f.get("seed")),
     realtime: f.get("realtime") === "on",
     queue: f.get("queue") === "on",
@@ -29,6 +32,7 @@ export function requestBody(form) {
       start_position: f.get("custom_start") === "on" ? vec(f, "g") : null,
     },
   };
+  for (const input of form.querySelectorAll("#mode-parameters input:enabled")) body.options[input.name] = Number(input.value);
   return body;
 }
 
@@ -41,6 +45,19 @@ export class StartForm {
     form.addEventListener("submit", (event) => this.submit(event));
     form.object.addEventListener("change", () => this.sync());
     form.custom_start.addEventListener("change", () => this.sync());
+    form.grasp_mode.addEventListener("change", () => this.sync());
+    this.sync();
+  }
+
+  // The controller versions and the grasp modes with their parameters (GET /controller/versions).
+  fillControllers({ versions, grasp_modes: modes }) {
+    for (const v of versions) this.form.controller.add(new Option(v.default ? `${v.name} (default)` : v.name, v.name, v.default, v.default));
+    for (const m of modes) this.form.grasp_mode.add(new Option(m.name, m.name));
+    const params = new Map(modes.flatMap((m) => m.parameters.map((p) => [p.name, { ...p, modes: modes.filter((o) => o.parameters.some((q) => q.name === p.name)).map((o) => o.name) }])));
+    this.form.querySelector("#mode-parameters").innerHTML = [...params.values()].map((p) =>
+      `<label data-modes="${p.modes.join(" ")}" title="${p.description}">${p.name.replaceAll("_", " ")}
+        <input name="${p.name}" type="number" min="${p.minimum}" max="${p.maximum}" step="any" value="${p.default}"></label>
+        <small data-modes="${p.modes.join(" ")}">${p.minimum}..${p.maximum}</small>`).join("");
     this.sync();
   }
 
@@ -56,6 +73,12 @@ export class StartForm {
   sync() {
     this.form.querySelector("#custom-object").hidden = this.form.object.value !== "custom";
     this.form.querySelector("#start-position").disabled = !this.form.custom_start.checked;
+    for (const el of this.form.querySelectorAll("#mode-parameters [data-modes]")) {
+      const used = el.dataset.modes.split(" ").includes(this.form.grasp_mode.value);
+      el.hidden = !used;
+      const input = el.querySelector("input");
+      if (input) input.disabled = !used;
+    }
   }
 
   async submit(event) {

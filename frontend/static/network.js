@@ -44,6 +44,12 @@ export class NetworkView {
 
   selected() { return this.boxes.filter((b) => b.checked).map((b) => b.value); }
 
+  // Tick exactly `names` (unknown names are ignored), as an address asks.
+  select(names) {
+    for (const b of this.boxes) b.checked = names.includes(b.value);
+    this.onSelect(this.selected());
+  }
+
   toggle(name) {
     const box = this.boxes.find((b) => b.value === name);
     if (!box) return;

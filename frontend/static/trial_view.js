@@ -54,6 +54,13 @@ export function summaryTable(runs) {
   return table(["", ...trials.map((t) => `#${t.id}`)], rows);
 }
 
+// "force-cap (closing speed mm s 2)": the recorded mode with the parameters it used.
+function graspMode(mode) {
+  if (!mode) return "original";
+  const params = Object.entries(mode).filter(([k]) => k !== "name").map(([k, v]) => `${k.replaceAll("_", " ")} ${v}`);
+  return params.length ? `${mode.name} (${params.join(", ")})` : mode.name;
+}
+
 export function settingsTable(runs) {
   const trials = runs.map((r) => r.data.trial).filter(Boolean);
   const req = (t) => t.config?.request || {};
@@ -65,6 +72,8 @@ export function settingsTable(runs) {
     ["object position (m)", ...trials.map((t) => vec(req(t).object_position))],
     ["target position (m)", ...trials.map((t) => vec(req(t).target_position))],
     ["start position (m)", ...trials.map((t) => vec(opt(t).start_position))],
+    ["controller", ...trials.map((t) => esc(req(t).controller ?? "grasper"))],
+    ["grasp mode", ...trials.map((t) => esc(graspMode(t.config?.grasp_mode)))],
     ["seed", ...trials.map((t) => req(t).seed ?? "–")],
     ["real time", ...trials.map((t) => mark(req(t).realtime))],
     ["pneumatics", ...trials.map((t) => mark(opt(t).pneumatics ?? true))],

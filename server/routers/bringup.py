@@ -1,8 +1,10 @@
-"""``POST /rig/{kind}/bringup``: the rig panel's bring-up controls, one per request.
+"""``POST /rig/{kind}/bringup``: the rig panel's bring-up controls, one per request, and
+``GET /rig/{kind}/reading``: the idle rig's position and pressures, read through its drivers.
 
-The control runs as a job of the rig's session and the request waits (bounded) for it: a
-rig that runs a trial or another job answers 409, a target or set-point outside a safety
-limit 422 naming the limit (nothing was sent), and the sim rig 409 (it has no devices).
+Each runs as a job of the rig's session and the request waits (bounded) for it: a rig that
+runs a trial or another job answers 409, a target or set-point outside a safety limit 422
+naming the limit (nothing was sent), and the sim rig 409 (it has no devices). A reading
+changes nothing on the rig, so it needs no token, like every GET.
 """
 
 from __future__ import annotations
@@ -17,10 +19,11 @@ from server.bringup import BringupJob, Control, next_job_id
 from server.deps import MUTATION, SupervisorDep
 from server.errors import BringupFailed, RigUnavailable
 from server.models import ErrorOut, RigName
+from server.supervisor import Supervisor
 
 router = APIRouter(tags=["rig"])
 WAIT_S = 90.0
-"""A virtual rig is built (connect, home, prepare the jaws) per control; Z moves at 5 mm/s."""
+"""The first control builds the virtual rig (connect, home, prepare the jaws); Z: 5 mm/s."""
 FREE_POLLS, FREE_POLL_S = 100, 0.01
 PortName = Literal["muscle", "jaw1", "jaw2", "jaw3"]
 ALL_PORTS: tuple[PortName, ...] = ("muscle", "jaw1", "jaw2", "jaw3")
@@ -98,11 +101,27 @@ async def bringup(
     kind: RigName, body: Annotated[BringupRequest, Body()], sup: SupervisorDep
 ) -> BringupOut:
     """Run one bring-up control on the virtual or hardware rig and report what it did."""
+    return await _run(sup, kind, _control(body))
+
+
+@router.get(
+    "/rig/{kind}/reading",
+    responses={
+        409: {"model": ErrorOut, "description": "rig busy (a trial's steps carry its readings),"
+              " sim rig, or not connected"},
+    },
+)  # fmt: skip
+async def reading(kind: RigName, sup: SupervisorDep) -> BringupOut:
+    """The idle rig's gantry position and four pressures, read now (``sent`` is empty)."""
+    return await _run(sup, kind, Control("read"))
+
+
+async def _run(sup: Supervisor, kind: str, control: Control) -> BringupOut:
     session = sup.session(kind)
     if session.kind == "sim":
         raise RigUnavailable("bring-up controls need the virtual or hardware rig")
     session.admit(queue=False)
-    job, job_id = BringupJob(_control(body)), next_job_id()
+    job, job_id = BringupJob(control), next_job_id()
     session.enqueue(job_id, job)
     result = asyncio.wrap_future(job.result)
     done, _ = await asyncio.wait({result}, timeout=WAIT_S)

@@ -47,6 +47,54 @@ def test_a_full_disk_fails_the_trial_degrades_health_and_refuses_new_trials(
     assert " 500 " not in log and "Traceback" not in log, log[-3000:]
 
 
+def damage_steps(db: Path) -> None:
+    """Random bytes over the second half of the steps table's pages (past its first), nowhere
+    else, once every step is in the main file."""
+    with sqlite3.connect(db) as conn:
+        conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    conn.close()
+    steps_pages = "SELECT pageno FROM dbstat WHERE name = 'steps' ORDER BY pageno"
+    with sqlite3.connect(db) as conn:
+        pages = [p for (p,) in conn.execute(steps_pages)][1:]
+        size = conn.execute("PRAGMA page_size").fetchone()[0]
+    conn.close()
+    with open(db, "r+b") as f:
+        for page in pages[len(pages) // 2 :]:
+            f.seek((page - 1) * size + 100)
+            f.write(os.urandom(size // 2))
+
+
+def test_a_log_corrupted_while_running_degrades_health_and_refuses_new_trials(
+    tmp_path: Path,
+) -> None:
+    db = tmp_path / "log.sqlite"
+    server = ServerProcess(db).start()
+    try:
+        with server.client() as c:
+            trial_id = c.post("/trials", json={"realtime": False}).json()["id"]
+            wait_status(c, trial_id, {"succeeded", "failed"}, timeout=120)
+            assert c.get("/health").json()["status"] == "ok"
+            damage_steps(db)
+            read = c.get(f"/trials/{trial_id}/steps", params={"after_seq": 300, "limit": 1000})
+            assert read.status_code == 503, read.text
+            assert read.json()["error"] == "log_unavailable"
+            assert f"the trial log {db} is corrupt" in read.json()["message"]
+
+            health = c.get("/health").json()
+            assert health["status"] == "degraded"
+            assert f"the trial log {db} is corrupt" in health["log_problem"]
+            assert health["problems"] == [health["log_problem"]]
+
+            refused = c.post("/trials", json={"realtime": False})
+            assert refused.status_code == 503
+            assert "is corrupt" in refused.json()["message"]
+            assert c.get("/trials").json()["total"] == 1
+    finally:
+        server.stop()
+    log = server.log.read_text()
+    assert " 500 " not in log and "Traceback" not in log, log[-3000:]
+
+
 def test_a_corrupt_log_cuts_the_export_visibly_and_is_refused_at_the_next_start(
     tmp_path: Path,
 ) -> None:
@@ -56,18 +104,7 @@ def test_a_corrupt_log_cuts_the_export_visibly_and_is_refused_at_the_next_start(
         with server.client() as c:
             trial_id = c.post("/trials", json={"realtime": False}).json()["id"]
             wait_status(c, trial_id, {"succeeded", "failed"}, timeout=120)
-            with sqlite3.connect(db) as conn:  # every step into the main file
-                conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
-            conn.close()
-            steps_pages = "SELECT pageno FROM dbstat WHERE name = 'steps' ORDER BY pageno"
-            with sqlite3.connect(db) as conn:  # the steps table's pages, past its first
-                pages = [p for (p,) in conn.execute(steps_pages)][1:]
-                size = conn.execute("PRAGMA page_size").fetchone()[0]
-            conn.close()
-            with open(db, "r+b") as f:  # random bytes over the steps, nowhere else
-                for page in pages[len(pages) // 2 :]:
-                    f.seek((page - 1) * size + 100)
-                    f.write(os.urandom(size // 2))
+            damage_steps(db)
             with (
                 pytest.raises(httpx.RemoteProtocolError, match="incomplete chunked read"),
                 c.stream("GET", f"/trials/{trial_id}/steps.csv") as export,

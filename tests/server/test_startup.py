@@ -20,6 +20,10 @@ from harness.server_process import (
     wait_status,
 )
 from server.db import APPLICATION_ID
+from server.trial_store import TrialStore
+
+LEFT_OVER_FSIZE = 60_000
+"""Bytes per file: SQLite's 32 KiB shared-memory file fits, marking 40 trials does not."""
 
 
 @pytest.mark.parametrize(
@@ -147,3 +151,20 @@ def test_a_config_file_that_is_not_toml_is_named(tmp_path: Path) -> None:
     config.write_text("port = [\n")
     stderr = refused_start("--config", str(config), "--db", str(tmp_path / "x.sqlite"))
     assert f"the config file {config} is not valid TOML" in stderr
+
+
+def test_a_full_disk_while_marking_left_over_trials_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    db = tmp_path / "log.sqlite"
+    store = TrialStore(db)
+    padding = "x" * 3000  # the update of 40 such rows needs more WAL than the limit allows
+    for _ in range(40):
+        store.set_running(store.create("sim", {"request": {}, "padding": padding}).id)
+    store.close()
+    stderr = refused_start("--db", str(db), file_size_limit=LEFT_OVER_FSIZE)
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("grasper serve: cannot start: the trial log"), stderr
+    assert str(db) in line and "cannot be written" in line, stderr
+    statuses = {
+        t.status for t in TrialStore(db).list_trials(status=None, rig=None, limit=50, offset=0)[0]
+    }
+    assert statuses == {"running"}
