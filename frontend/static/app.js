@@ -6,7 +6,7 @@ import { Chart } from "/static/charts.js";
 import { StartForm } from "/static/form.js";
 import { NetworkView, stepAt } from "/static/network.js";
 import { PANELS } from "/static/panels.js";
-import { renderRigPanel } from "/static/rig_panel.js";
+import { readIdleRigs, renderRigPanel } from "/static/rig_panel.js";
 import { TrialData } from "/static/trial_data.js";
 import { objectName, phaseTable, settingsTable, summaryTable } from "/static/trial_view.js";
 import { TrialsList } from "/static/trials_list.js";
@@ -266,6 +266,7 @@ async function init() {
   fromAddress();
   setInterval(() => list.refresh(), 2000);
   setInterval(refreshRigs, 2000);
+  setInterval(() => { if ($("rig-box").open && !document.hidden) readIdleRigs($("rig-panel")); }, 1000);
 }
 
 export const ready = init().catch((err) => notify(`dashboard failed to start: ${err.message}`, true));

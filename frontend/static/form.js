@@ -3,6 +3,8 @@
 // limit, real time, queue).
 import { describe, send } from "/static/api.js";
 
+const BUSY_RETRIES = 50;
+const BUSY_WAIT_MS = 200;
 const vec = (f, prefix) => ["x", "y", "z"].map((a) => Number(f.get(`${prefix}${a}`)));
 
 // The POST /trials body the form describes (sizes and masses converted to SI units).
@@ -81,13 +83,20 @@ export class StartForm {
     }
   }
 
+  // A rig held for a moment by a bring-up job (the rig panel's reading: a negative job id)
+  // is retried for up to BUSY_RETRIES x BUSY_WAIT_MS; any other refusal is shown.
   async submit(event) {
     event.preventDefault();
     this.error.textContent = "";
-    try {
-      this.onStarted(await send("POST", "/trials", requestBody(this.form)));
-    } catch (err) {
-      this.error.textContent = describe(err);
+    for (let attempt = 1; ; attempt++) {
+      try {
+        this.onStarted(await send("POST", "/trials", requestBody(this.form)));
+        return;
+      } catch (err) {
+        const held = err.status === 409 && err.body?.detail?.running_trial_id < 0;
+        if (!held || attempt >= BUSY_RETRIES) { this.error.textContent = describe(err); return; }
+        await new Promise((resolve) => { setTimeout(resolve, BUSY_WAIT_MS); });
+      }
     }
   }
 }

@@ -1,7 +1,10 @@
 // The rig panel: per rig, each device's connection, the pressures of a running trial, the
 // last error and the recent events (GET /rig/{kind}/status, refreshed with the header), and
-// for the virtual and hardware rigs the bring-up controls (POST /rig/{kind}/bringup).
-// The controls are built once per rig so a refresh keeps what was typed and the last answer.
+// for the virtual and hardware rigs the bring-up controls (POST /rig/{kind}/bringup) and,
+// while the rig is idle, its position and pressures read about once a second
+// (GET /rig/{kind}/reading). The controls are built once per rig so a refresh keeps what
+// was typed and the last answer; a control waits for a reading in flight, and no reading
+// starts while a control runs.
 import { api, describe, send } from "/static/api.js";
 
 const EVENTS_SHOWN = 5;
@@ -16,7 +19,7 @@ function statusHtml(rig, status) {
   const p = status.pressures_psig;
   const pressures = p
     ? `muscle ${p.muscle.toFixed(2)} · jaw 1 ${p.jaw1.toFixed(2)} · jaw 2 ${p.jaw2.toFixed(2)} · jaw 3 ${p.jaw3.toFixed(2)} psig (t = ${status.pressures_t.toFixed(1)} s)`
-    : "– (shown while a trial runs)";
+    : "– (idle: see the reading below)";
   const activity = status.running_trial_id ? `running trial ${status.running_trial_id}` : "idle";
   const queued = status.queued_trial_ids.length ? `, queued ${status.queued_trial_ids.join(", ")}` : "";
   const events = status.recent_events.slice(0, EVENTS_SHOWN).map((e) =>
@@ -63,14 +66,18 @@ function request(form, button) {
   return { action };
 }
 
-function outcomeHtml(out) {
+function readingHtml(out) {
   const [x, y, z] = out.position_mm.map((v) => v.toFixed(3));
   const p = out.pressures_psig;
   return `<span class="position">position ${x}, ${y}, ${z} mm</span> · pressures muscle ${p.muscle.toFixed(2)},
-    jaws ${p.jaw1.toFixed(2)}, ${p.jaw2.toFixed(2)}, ${p.jaw3.toFixed(2)} psig<br>sent: <code>${out.sent.map(esc).join("</code>, <code>")}</code>`;
+    jaws ${p.jaw1.toFixed(2)}, ${p.jaw2.toFixed(2)}, ${p.jaw3.toFixed(2)} psig`;
 }
 
-function wireControls(kind, form) {
+function outcomeHtml(out) {
+  return `${readingHtml(out)}<br>sent: <code>${out.sent.map(esc).join("</code>, <code>")}</code>`;
+}
+
+function wireControls(kind, form, div) {
   const out = form.querySelector(".bringup-out");
   form.addEventListener("click", async (event) => {
     const button = event.target.closest("button");
@@ -79,7 +86,9 @@ function wireControls(kind, form) {
     buttons.forEach((b) => { b.disabled = true; });
     out.className = "bringup-out";
     out.textContent = `${button.textContent}…`;
+    div.dataset.control = "1";
     try {
+      await div.reading;
       const result = await send("POST", `/rig/${kind}/bringup`, request(form, button));
       out.innerHTML = outcomeHtml(result);
       ["x", "y", "z"].forEach((n, i) => { const input = form.querySelector(`[name=${n}]`); if (input.value === "") input.value = result.position_mm[i]; });
@@ -88,6 +97,7 @@ function wireControls(kind, form) {
       out.textContent = `${err.status ?? ""} ${describe(err)}`;
     } finally {
       buttons.forEach((b) => { b.disabled = false; });
+      delete div.dataset.control;
     }
   });
 }
@@ -98,8 +108,9 @@ function rigBox(box, rig) {
     div = document.createElement("div");
     div.className = "rig";
     div.dataset.rig = rig.kind;
-    div.innerHTML = `<div class="status"></div>${rig.kind === "sim" ? "" : controlsHtml(rig.kind)}`;
-    if (rig.kind !== "sim") wireControls(rig.kind, div.querySelector(".bringup"));
+    const reading = `<p class="reading" role="status" aria-label="reading of ${rig.kind}"></p>`;
+    div.innerHTML = `<div class="status"></div>${rig.kind === "sim" ? "" : reading + controlsHtml(rig.kind)}`;
+    if (rig.kind !== "sim") wireControls(rig.kind, div.querySelector(".bringup"), div);
     box.append(div);
   }
   return div;
@@ -107,5 +118,30 @@ function rigBox(box, rig) {
 
 export async function renderRigPanel(box, rigs) {
   const statuses = await Promise.all(rigs.map((r) => api(`/rig/${r.kind}/status`)));
-  rigs.forEach((rig, i) => { rigBox(box, rig).querySelector(".status").innerHTML = statusHtml(rig, statuses[i]); });
+  rigs.forEach((rig, i) => {
+    const div = rigBox(box, rig);
+    const s = statuses[i];
+    div.querySelector(".status").innerHTML = statusHtml(rig, s);
+    div.dataset.idle = String(!s.running_trial_id && !s.queued_trial_ids.length);
+    const reading = div.querySelector(".reading");
+    if (reading) reading.hidden = div.dataset.idle !== "true";
+  });
+}
+
+// Read every idle serial rig once (GET /rig/{kind}/reading), skipping a rig with a control
+// or a reading in flight; a rig that became busy (409) is left to the status refresh.
+export function readIdleRigs(box) {
+  for (const div of box.querySelectorAll(".rig")) {
+    const out = div.querySelector(".reading");
+    if (!out || div.dataset.idle !== "true" || div.dataset.control || div.dataset.pending) continue;
+    div.dataset.pending = "1";
+    div.reading = api(`/rig/${div.dataset.rig}/reading`).then((r) => {
+      out.className = "reading";
+      out.innerHTML = `idle reading at ${new Date().toLocaleTimeString()}: ${readingHtml(r)}`;
+    }, (err) => {
+      if (err.status === 409 && err.body?.error === "rig_busy") return;
+      out.className = "reading error";
+      out.textContent = `reading: ${describe(err)}`;
+    }).finally(() => { delete div.dataset.pending; });
+  }
 }
