@@ -219,7 +219,8 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         page.screenshot(path=str(tmp_path / "network.png"), full_page=True)
 
         page.locator("#trial-rows tr[data-id='2'] input.cmp").click()
-        expect(page).to_have_url(f"{server.url}/?compare=1,2")
+        picked = "neurons=obj_far,Jaw_c"  # the explorer's selection stays in the address
+        expect(page).to_have_url(f"{server.url}/?compare=1,2&{picked}")
         expect(page.locator("#trial-title")).to_have_text("Comparing trials 1, 2")
         row = page.locator("#phase-table tbody tr").nth(2)  # phase III
         cells = row.locator("td")
@@ -229,10 +230,10 @@ def test_replay_and_comparison_by_address(browser: Any, tmp_path: Path) -> None:
         diff = durations[2][3] - durations[1][3]
         assert float(cells.nth(4).inner_text()) == pytest.approx(diff, abs=0.11)
         page.select_option("#align", "3")
-        expect(page).to_have_url(f"{server.url}/?compare=1,2&align=3")
+        expect(page).to_have_url(f"{server.url}/?compare=1,2&align=3&{picked}")
         page.wait_for_function("Number(document.querySelector('#plot-forces').dataset.xmin) < 0")
         page.go_back()
-        expect(page).to_have_url(f"{server.url}/?compare=1,2")
+        expect(page).to_have_url(f"{server.url}/?compare=1,2&{picked}")
         page.goto(f"{server.url}/?compare=2,1&align=3")
         expect(page.locator("#trial-title")).to_have_text("Comparing trials 2, 1")
         page.screenshot(path=str(tmp_path / "compare.png"))
