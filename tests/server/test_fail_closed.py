@@ -64,7 +64,7 @@ def damage_steps(db: Path) -> None:
             f.write(os.urandom(size // 2))
 
 
-def test_a_log_corrupted_while_running_degrades_health_and_refuses_new_trials(
+def test_a_log_corrupted_while_running_fails_closed_and_is_refused_at_the_next_start(
     tmp_path: Path,
 ) -> None:
     db = tmp_path / "log.sqlite"
@@ -89,22 +89,8 @@ def test_a_log_corrupted_while_running_degrades_health_and_refuses_new_trials(
             assert refused.status_code == 503
             assert "is corrupt" in refused.json()["message"]
             assert c.get("/trials").json()["total"] == 1
-    finally:
-        server.stop()
-    log = server.log.read_text()
-    assert " 500 " not in log and "Traceback" not in log, log[-3000:]
-
-
-def test_a_corrupt_log_cuts_the_export_visibly_and_is_refused_at_the_next_start(
-    tmp_path: Path,
-) -> None:
-    db = tmp_path / "log.sqlite"
-    server = ServerProcess(db).start()
-    try:
-        with server.client() as c:
-            trial_id = c.post("/trials", json={"realtime": False}).json()["id"]
-            wait_status(c, trial_id, {"succeeded", "failed"}, timeout=120)
-            damage_steps(db)
+            log = server.log.read_text()
+            assert " 500 " not in log and "Traceback" not in log, log[-3000:]
             with (
                 pytest.raises(httpx.RemoteProtocolError, match="incomplete chunked read"),
                 c.stream("GET", f"/trials/{trial_id}/steps.csv") as export,
