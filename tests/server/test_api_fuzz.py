@@ -54,6 +54,7 @@ def test_no_operation_answers_with_a_server_error(tmp_path: Path) -> None:
                     "/rig",
                     "/notes",
                     "/controller/network",
+                    "/controller/versions",
                     "/viewer",
                     "/calibrations/active",
                 )
