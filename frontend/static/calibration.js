@@ -2,6 +2,7 @@
 // and the closure-muscle sweep on a rig, step by step. Talks to /calibrations only.
 import { $, api, command, el, fmt, startRun, token } from "/static/calibration_common.js";
 import { initJawRun } from "/static/calibration_jaw_run.js";
+import { setToken } from "/static/api.js";
 import { drawPlots } from "/static/calibration_plots.js";
 
 
@@ -213,7 +214,7 @@ function sweepCommand(action, payload) {
 
 async function init() {
   $("token").value = token();
-  $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
+  $("token").addEventListener("change", (e) => setToken(e.target.value));
   $("kind").addEventListener("change", () => {
     upload = null; buildTable(); $("fit-step").hidden = true;
   });

@@ -1,19 +1,16 @@
 // What the calibration wizard's modules share: the API (with the session's token), DOM
 // helpers, number formatting and the live stream of a calibration run.
+import { headers, api as request, token } from "/static/api.js";
+
 export const $ = (id) => document.getElementById(id);
 
 export const fmt = (v, digits = 4) => (v === null || v === undefined || Number.isNaN(v) ? "–" : Number(v).toPrecision(digits));
 
-export function token() { return sessionStorage.getItem("grasper-token") || ""; }
+export { token };
 
-export async function api(path, { method = "GET", body, type } = {}) {
-  const headers = {};
-  if (type) headers["Content-Type"] = type;
-  if (token()) headers.Authorization = `Bearer ${token()}`;
-  const response = await fetch(path, { method, headers, body });
-  const json = response.headers.get("content-type")?.includes("json") ? await response.json() : null;
-  if (!response.ok) throw new Error(json?.message || `${response.status} ${response.statusText}`);
-  return json;
+// api.js's request with the wizard's shorthand: a body of content type `type`.
+export function api(path, { method = "GET", body, type } = {}) {
+  return request(path, { method, body, headers: headers(type) });
 }
 
 export function el(tag, text, attrs = {}) {
