@@ -74,7 +74,11 @@ class VirtualMarlin:
         """Every received line the firmware refused (checksum, line number)."""
         self.resets = 0
         self._rng = random.Random(self.settings.seed)
-        self._planner = Planner(self.settings.start_mm, blocks=self.settings.planner_blocks)
+        self._planner = Planner(
+            self.settings.start_mm,
+            blocks=self.settings.planner_blocks,
+            kinematics=self.settings.kinematics,
+        )
         self._target: Vec3 = self.settings.start_mm
         self._rx = bytearray()
         self._queue: deque[tuple[int | None, str]] = deque()
@@ -244,7 +248,8 @@ class VirtualMarlin:
         elif word == "G28":
             if not run.started_motion:
                 run.started_motion = True
-                self._planner.add(self.settings.home_mm, 1e9, self.settings.homing_feed_mm_s, now)
+                home, feed = self.settings.home_mm, self.settings.homing_feed_mm_s
+                self._planner.add(home, 1e9, now, max_feed=feed)
                 self._target = self.settings.home_mm
                 return False
             if not self._planner.empty(now):
@@ -288,7 +293,7 @@ class VirtualMarlin:
                 value = target[i] + args[axis] if self._relative else args[axis]
                 target[i] = min(max(value, 0.0), self.settings.bed_mm[i])
         end = (target[0], target[1], target[2])
-        self._planner.add(end, self._feed_mm_s, self.settings.max_feed_mm_s, now)
+        self._planner.add(end, self._feed_mm_s, now)
         self._target = end
 
     def _quick_stop(self, now: float) -> None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from devices.marlin.planner import Kinematics
+
 Vec3 = tuple[float, float, float]
 
 
@@ -54,10 +56,23 @@ class VirtualMarlinSettings:
     homing_feed_mm_s: Vec3 = (50.0, 50.0, 4.0)
     bed_mm: Vec3 = (510.0, 510.0, 510.0)
     max_feed_mm_s: Vec3 = (300.0, 300.0, 5.0)
+    max_accel_mm_s2: Vec3 = (3000.0, 3000.0, 100.0)
+    travel_accel_mm_s2: float = 3000.0
+    junction_deviation_mm: float = 0.013
+    """The planner's limits: Marlin 2.x defaults (``devices.marlin.planner.Kinematics``)."""
     steps_per_mm: Vec3 = (80.0, 80.0, 800.0)
     planner_blocks: int = 16
     seed: int = 0
     dialect: Dialect = field(default_factory=Dialect)
+
+    @property
+    def kinematics(self) -> Kinematics:
+        return Kinematics(
+            self.max_feed_mm_s,
+            self.max_accel_mm_s2,
+            self.travel_accel_mm_s2,
+            self.junction_deviation_mm,
+        )
 
 
 def banner_lines(s: VirtualMarlinSettings) -> list[str]:
@@ -72,6 +87,13 @@ def banner_lines(s: VirtualMarlinSettings) -> list[str]:
         f"echo: M92 X{s.steps_per_mm[0]:.2f} Y{s.steps_per_mm[1]:.2f} Z{s.steps_per_mm[2]:.2f}",
         "echo:; Maximum feedrates (units/s):",
         f"echo: M203 X{s.max_feed_mm_s[0]:.2f} Y{s.max_feed_mm_s[1]:.2f} Z{s.max_feed_mm_s[2]:.2f}",
+        "echo:; Maximum Acceleration (units/s2):",
+        f"echo: M201 X{s.max_accel_mm_s2[0]:.2f} Y{s.max_accel_mm_s2[1]:.2f}"
+        f" Z{s.max_accel_mm_s2[2]:.2f}",
+        "echo:; Acceleration (units/s2) (T=Travel):",
+        f"echo: M204 T{s.travel_accel_mm_s2:.2f}",
+        "echo:; Advanced (J=Junction Deviation):",
+        f"echo: M205 J{s.junction_deviation_mm:.3f}",
     ]
 
 

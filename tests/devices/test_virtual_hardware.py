@@ -1,4 +1,4 @@
-"""The virtual hardware's own surface: fault specs, ADVANCED_OK mode, the planner's timing."""
+"""The virtual hardware's own surface: fault specs, ADVANCED_OK mode (the planner: test_planner)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import pytest
 
 from devices.errors import ConfigurationError
 from devices.marlin.driver import MarlinGantry
-from devices.marlin.planner import Planner, limited_speed
 from devices.marlin.virtual import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
 from tests.devices.conftest import FAST_TIMEOUTS
@@ -38,18 +37,6 @@ def test_fault_specs_arm_and_clear() -> None:
     hardware.inject("clear")
     assert hardware.gantry.faults.pending() == {} == hardware.regulator.faults.pending()
     hardware.stop()
-
-
-def test_planner_limits_each_axis_and_queues_segments() -> None:
-    assert limited_speed((0, 0, 0), (0, 0, 10), 100.0, (300, 300, 5)) == pytest.approx(5.0)
-    planner = Planner((0.0, 0.0, 0.0))
-    planner.add((30.0, 0.0, 0.0), 300.0, (300, 300, 5), now=0.0)  # 0.1 s
-    planner.add((30.0, 0.0, 1.0), 300.0, (300, 300, 5), now=0.0)  # then 0.2 s
-    assert planner.position(0.05) == pytest.approx((15.0, 0.0, 0.0))
-    assert planner.position(0.2) == pytest.approx((30.0, 0.0, 0.5))
-    assert planner.next_event(0.2) == pytest.approx(0.3)
-    assert planner.stop(0.2) == pytest.approx((30.0, 0.0, 0.5))
-    assert planner.empty(0.2)
 
 
 async def test_advanced_ok_firmware_with_faults() -> None:

@@ -62,3 +62,21 @@ def test_a_stopped_rig_judges_no_set_point() -> None:
     dogs.check(reading(muscle=0.0), now=0.0)
     dogs.stop_regulating()
     dogs.check(reading(muscle=0.0), now=5.0)
+
+
+def test_a_held_jaw_losing_air_faster_than_the_leak_rate_leaks_early() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(leak_rate_psi_s=0.1, leak_window_s=0.5))
+    dogs.hold_jaws((1.0, 1.0, 1.0))
+    for i in range(3):  # 0.2 psi/s, but still within the 0.05 psig band
+        dogs.check(reading(jaws=(1.0, 1.0 - 0.02 * i, 1.0)), now=0.1 * i)
+    with pytest.raises(PneumaticFault, match=r"JAW2 leaks: 0\.940 .* falling 0\.20 psi/s"):
+        dogs.check(reading(jaws=(1.0, 0.94, 1.0)), now=0.3)
+
+
+def test_a_released_squeeze_and_a_slow_drift_are_not_leaks() -> None:
+    dogs = PneumaticWatchdogs(WatchdogSettings(leak_rate_psi_s=0.1, leak_tolerance_psig=0.3))
+    dogs.hold_jaws((1.0, 1.0, 1.0))
+    for i, p in enumerate((5.0, 4.0, 2.5, 1.2, 1.0, 1.0)):  # falls 15 psi/s, to its hold
+        dogs.check(reading(jaws=(p, 1.0, 1.0)), now=0.1 * i)
+    for i in range(40):  # 0.05 psi/s below the hold: only the tolerance would catch it
+        dogs.check(reading(jaws=(1.0, 1.0, 1.0 - 0.005 * i)), now=1.0 + 0.1 * i)
