@@ -28,6 +28,7 @@ from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import RigDescription
 from server.errors import RigBusy, RigUnavailable
+from server.rig_events import record_connection
 from server.rig_loop import RigLoop
 from server.rig_providers import RigProvider
 from server.trial_store import TrialStore
@@ -129,6 +130,7 @@ class RigSession:
         try:
             await self.loop.run(self.provider.open())
             self.last_error = None
+            record_connection(self.store, self.kind, self.provider.description)
         except (DeviceError, OSError) as exc:
             self.last_error = f"{type(exc).__name__}: {exc}"
             log.error("rig %s failed to connect: %s", self.kind, self.last_error)

@@ -22,6 +22,7 @@ from server.db_lock import DatabaseLock
 from server.errors import InvalidTrial, LogUnavailable, RigUnavailable, TrialNotFound
 from server.feeds import Feeds
 from server.models import TrialRequest
+from server.rig_events import record_connection
 from server.rig_providers import build_provider
 from server.rig_session import RECONNECT_JOB_ID, ReconnectJob, RigSession
 from server.settings import ServerSettings
@@ -153,6 +154,7 @@ class Supervisor:
             session.last_error = f"{type(exc).__name__}: {exc}"
             raise RigUnavailable(f"rig {kind!r} did not reconnect: {session.last_error}") from None
         session.last_error = None
+        record_connection(self.store, kind, session.description)
 
     def trial(self, trial_id: int) -> TrialRow:
         row = self.store.get(trial_id)

@@ -212,3 +212,38 @@ def parse_capabilities(lines: tuple[str, ...] | list[str]) -> tuple[str, dict[st
             if name:
                 caps[name] = flag.strip() == "1"
     return firmware, caps
+
+
+@dataclass(frozen=True, slots=True)
+class FirmwareDialect:
+    """What the host makes of M115's FIRMWARE_NAME: the dialect it speaks to the board."""
+
+    firmware: str
+    dialect: str
+    known: bool
+
+    def describe(self) -> str:
+        """One line for the rig's events and the bring-up CLI."""
+        if self.known:
+            return f"{self.dialect} ({self.firmware})"
+        seen = f"FIRMWARE_NAME {self.firmware!r}" if self.firmware else "no FIRMWARE_NAME"
+        return f"unknown firmware ({seen} in the M115 reply): falling back to {self.dialect}"
+
+
+FALLBACK_DIALECT = "Marlin 2.x"
+_MARLIN_VERSION = re.compile(r"^Marlin\b\D*(\d+)", re.IGNORECASE)
+
+
+def identify_firmware(firmware: str) -> FirmwareDialect:
+    """Marlin 1.x or 2.x from ``FIRMWARE_NAME``; anything else falls back to Marlin 2.x.
+
+    The reply parser accepts every variant of both (and of the emulators that report a
+    Marlin name), so the fallback talks to an unknown board exactly as to Marlin 2.x; the
+    emergency parser is used only when the board's ``Cap:`` lines report it.
+    """
+    match = _MARLIN_VERSION.match(firmware.strip())
+    if match is None:
+        return FirmwareDialect(firmware.strip(), FALLBACK_DIALECT, known=False)
+    major = int(match.group(1))
+    dialect = f"Marlin {major}.x" if major in (1, 2) else FALLBACK_DIALECT
+    return FirmwareDialect(firmware.strip(), dialect, known=major in (1, 2))

@@ -266,7 +266,7 @@ class VirtualMarlin:
                 self._ok_text = " " + position
             else:
                 run.lines.append(position)
-        elif word == "M115":
+        elif word == "M115" and self.settings.firmware_name:
             run.lines.extend(capability_lines(self.settings))
         elif word == "M105":
             run.lines.append("T:25.00 /0.00 B:24.90 /0.00 @:0 B@:0")

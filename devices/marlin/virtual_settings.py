@@ -64,6 +64,8 @@ class VirtualMarlinSettings:
     planner_blocks: int = 16
     seed: int = 0
     dialect: Dialect = field(default_factory=Dialect)
+    firmware_name: str = "Marlin 2.0.9.3 (virtual)"
+    """M115's FIRMWARE_NAME; empty: M115 is an unknown command (no capabilities at all)."""
 
     @property
     def kinematics(self) -> Kinematics:
@@ -101,7 +103,7 @@ def capability_lines(s: VirtualMarlinSettings) -> list[str]:
     """The M115 reply: firmware name and ``Cap:`` flags."""
     ep = int(s.emergency_parser)
     return [
-        "FIRMWARE_NAME:Marlin 2.0.9.3 (virtual)"
+        f"FIRMWARE_NAME:{s.firmware_name}"
         " SOURCE_CODE_URL:github.com/MarlinFirmware/Marlin PROTOCOL_VERSION:1.0"
         " MACHINE_TYPE:CR-10 S5 EXTRUDER_COUNT:1",
         "Cap:SERIAL_XON_XOFF:0",

@@ -1,6 +1,7 @@
 """Marlin-compatible dialects on a pty: where M114's position goes, Count forms, resend
 request forms, text after ``ok``, idle ``wait`` lines, CRLF endings, each under faults,
-with the firmware's log checked for nothing lost or executed twice."""
+with the firmware's log checked for nothing lost or executed twice; firmware names from
+M115, and an unknown one (or none) talked to as plain Marlin 2.x."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 from devices.marlin.driver import MarlinGantry
 from devices.marlin.host import MarlinHost
-from devices.marlin.lines import Chatter, Ok, classify, parse_position
+from devices.marlin.lines import Chatter, Ok, classify, identify_firmware, parse_position
 from devices.marlin.virtual_settings import DIALECTS
 from devices.virtual_hardware import VirtualHardware
 from tests.devices.conftest import FAST_MARLIN, FAST_TIMEOUTS, executed
@@ -59,3 +60,40 @@ def test_ok_with_text_and_wait_lines_classify() -> None:
     assert classify("ok T:25.00 /0.00 B:24.90 /0.00") == Ok()
     assert classify("ok T:25.00 /0.00").text == "T:25.00 /0.00"  # type: ignore[union-attr]
     assert classify("wait") == Chatter("wait")
+
+
+@pytest.mark.parametrize(
+    ("name", "dialect", "known"),
+    [
+        ("Marlin 2.0.9.3 (virtual)", "Marlin 2.x", True),
+        ("Marlin bugfix-2.1.x", "Marlin 2.x", True),
+        ("Marlin 1.1.9", "Marlin 1.x", True),
+        ("Repetier_1.0.3", "Marlin 2.x", False),
+        ("", "Marlin 2.x", False),
+    ],
+)
+def test_firmware_names_map_to_dialects(name: str, dialect: str, known: bool) -> None:
+    identity = identify_firmware(name)
+    assert (identity.dialect, identity.known) == (dialect, known)
+
+
+@pytest.mark.parametrize("firmware", ["Repetier_1.0.3", ""])
+async def test_an_unknown_firmware_is_driven_as_plain_marlin_2(firmware: str) -> None:
+    board = replace(FAST_MARLIN, firmware_name=firmware)
+    with VirtualHardware(gantry=board) as hw:
+        driver = MarlinGantry(hw.ports.gantry, timeouts=FAST_TIMEOUTS)
+        await driver.connect()
+        seen = identify_firmware(driver.capabilities.firmware).describe()
+        expected = f"FIRMWARE_NAME {firmware!r}" if firmware else "no FIRMWARE_NAME"
+        assert seen.startswith(f"unknown firmware ({expected}") and "Marlin 2.x" in seen
+        # No M115 answer means no capabilities: the emergency parser is not assumed.
+        assert driver.capabilities.emergency_parser is bool(firmware)
+        await driver.home()
+        hw.inject("gantry.drop_ok=1")
+        await driver.move(40.0, 5.0, 0.5)
+        assert await driver.settled_position() == (40.0, 5.0, 0.5)
+        await driver.quick_stop()  # without the emergency parser: a queued, confirmed M410
+        assert [c.split(" F")[0] for c in executed(hw, "G1")] == ["G1 X40.000 Y5.000 Z0.500"]
+        if not firmware:
+            assert executed(hw, "M410") == ["M410"]
+        await driver.close()
