@@ -28,7 +28,7 @@ from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import RigDescription
 from server.errors import RigBusy, RigUnavailable
-from server.rig_events import record_connection
+from server.rig_events import record_connection, record_fault
 from server.rig_loop import RigLoop
 from server.rig_providers import RigProvider
 from server.trial_store import TrialStore
@@ -175,6 +175,7 @@ class RigSession:
             except Exception:  # the runner records failures itself; never lose the loop
                 log.exception("trial %d crashed outside its runner", trial.trial_id)
             finally:
+                record_fault(self.store, self.kind, trial.trial_id, self.failure)
                 trial.done.set_result(None)
             with self._lock:
                 self._active = self._queue.popleft() if self._queue and not self._closing else None

@@ -4,75 +4,23 @@ at once while the gantry is hung, and SIGINT ends the server with a hung gantry.
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
-import httpx
 import pytest
 
-from harness.server_process import ServerProcess, wait_status
+from harness.server_process import wait_status
+from tests.server.hardware_process import Firmwares, first_steps, hardware_server
 
 pytestmark = pytest.mark.slow
 
 
-class Firmwares:
-    def __init__(self) -> None:
-        self.process = subprocess.Popen(
-            [
-                sys.executable,
-                "-c",
-                "from cli.main import app; app()",
-                "virtual-rig",
-                "--world",
-                "sim",
-            ],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        assert self.process.stdout is not None
-        self.ports: dict[str, str] = json.loads(self.process.stdout.readline())
-
-    def arm(self, spec: str) -> None:
-        assert self.process.stdin is not None and self.process.stdout is not None
-        self.process.stdin.write(spec + "\n")
-        self.process.stdin.flush()
-        assert json.loads(self.process.stdout.readline())["armed"] is True
-
-
 @pytest.fixture
 def firmwares() -> Iterator[Firmwares]:
-    fw = Firmwares()
+    fw = Firmwares("--world", "sim")
     yield fw
-    fw.process.terminate()
-    fw.process.wait(10)
-
-
-def first_steps(c: httpx.Client, trial_id: int, count: int, timeout: float = 60) -> list[Any]:
-    deadline = time.monotonic() + timeout
-    while True:
-        steps = c.get(f"/trials/{trial_id}/steps", params={"limit": count}).json()["steps"]
-        if len(steps) >= count:
-            return list(steps)
-        assert time.monotonic() < deadline, f"trial {trial_id} logged {len(steps)} steps"
-        time.sleep(0.1)
-
-
-def hardware_server(tmp_path: Path, ports: dict[str, str]) -> ServerProcess:
-    return ServerProcess(
-        tmp_path / "log.sqlite",
-        "--rig",
-        "hardware",
-        "--gantry",
-        ports["gantry"],
-        "--regulator",
-        ports["regulator"],
-    ).start()
+    fw.stop()
 
 
 def test_trial_clock_and_estop_with_a_hung_gantry(tmp_path: Path, firmwares: Firmwares) -> None:
