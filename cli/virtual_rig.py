@@ -6,6 +6,7 @@ import json
 import signal
 import sys
 import threading
+from dataclasses import replace
 from typing import Annotated, Any
 
 import typer
@@ -26,6 +27,12 @@ def virtual_rig(
         str, typer.Option(help="Reply dialect: marlin2, ok_position, terse or rs.")
     ] = "marlin2",
     seed: Annotated[int, typer.Option(help="Seed of the sensor noise and fault bytes.")] = 0,
+    acceleration: Annotated[
+        bool, typer.Option(help="Plan moves with Marlin 2.x's default acceleration ramps.")
+    ] = False,
+    firmware_name: Annotated[
+        str, typer.Option(help="M115's FIRMWARE_NAME ('': M115 is an unknown command).")
+    ] = "Marlin 2.0.9.3 (virtual)",
 ) -> None:
     """Serve a virtual gantry and regulator on pseudo-terminals until interrupted.
 
@@ -44,7 +51,13 @@ def virtual_rig(
     if dialect not in DIALECTS:
         raise typer.BadParameter(f"unknown dialect {dialect!r}: use {', '.join(sorted(DIALECTS))}")
     words = DIALECTS[dialect]
-    marlin = VirtualMarlinSettings(latency_s=latency_ms / 1000.0, seed=seed, dialect=words)
+    marlin = VirtualMarlinSettings(
+        latency_s=latency_ms / 1000.0,
+        seed=seed,
+        dialect=words,
+        acceleration=acceleration,
+        firmware_name=firmware_name,
+    )
     the_world: VirtualWorld
     if world == "empty":
         the_world = EmptyWorld()
@@ -54,9 +67,7 @@ def virtual_rig(
         sim_world = SimWorld()
         start = GantryFrame().to_mm(sim_world.task.start_position)
         # The virtual board homes to the task's start so a homing rig begins each trial there.
-        marlin = VirtualMarlinSettings(
-            latency_s=latency_ms / 1000.0, seed=seed, start_mm=start, home_mm=start, dialect=words
-        )
+        marlin = replace(marlin, start_mm=start, home_mm=start)
         the_world = sim_world
     else:
         raise typer.BadParameter(f"unknown world {world!r}: use 'empty' or 'sim'")

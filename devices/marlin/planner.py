@@ -34,6 +34,11 @@ class Kinematics:
     junction_deviation_mm: float = 0.013
     """JUNCTION_DEVIATION_MM (M205 J)."""
 
+    def without_ramps(self) -> Kinematics:
+        """The same feedrates at infinite acceleration: every move at constant speed."""
+        inf = math.inf
+        return Kinematics(self.max_feed_mm_s, (inf, inf, inf), inf, self.junction_deviation_mm)
+
 
 @dataclass(slots=True)
 class Block:
@@ -81,11 +86,12 @@ class Block:
             return 0.0
         if tau < t_acc:
             return ve * tau + a * tau * tau / 2
-        done = ve * t_acc + a * t_acc * t_acc / 2
+        done = (ve + peak) / 2 * t_acc
         if tau < t_acc + t_cruise:
             return done + peak * (tau - t_acc)
         tau = min(tau - t_acc - t_cruise, t_dec)
-        return min(self.length, done + peak * t_cruise + peak * tau - a * tau * tau / 2)
+        slowing = a * tau * tau / 2 if tau > 0 else 0.0  # no ramps: infinite acceleration
+        return min(self.length, done + peak * t_cruise + peak * tau - slowing)
 
     def at(self, t: float) -> Vec3:
         length = self.length

@@ -56,6 +56,10 @@ class VirtualMarlinSettings:
     homing_feed_mm_s: Vec3 = (50.0, 50.0, 4.0)
     bed_mm: Vec3 = (510.0, 510.0, 510.0)
     max_feed_mm_s: Vec3 = (300.0, 300.0, 5.0)
+    acceleration: bool = False
+    """True: trapezoidal ramps as Marlin plans them, with the three limits below. False
+    (default): every move at constant speed, so that a control step's move stays within its
+    period (with Marlin's ramps a 0.25 mm z step takes 0.10 s; see docs/hardware.md)."""
     max_accel_mm_s2: Vec3 = (3000.0, 3000.0, 100.0)
     travel_accel_mm_s2: float = 3000.0
     junction_deviation_mm: float = 0.013
@@ -69,12 +73,13 @@ class VirtualMarlinSettings:
 
     @property
     def kinematics(self) -> Kinematics:
-        return Kinematics(
+        marlin = Kinematics(
             self.max_feed_mm_s,
             self.max_accel_mm_s2,
             self.travel_accel_mm_s2,
             self.junction_deviation_mm,
         )
+        return marlin if self.acceleration else marlin.without_ramps()
 
 
 def banner_lines(s: VirtualMarlinSettings) -> list[str]:

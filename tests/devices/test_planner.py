@@ -11,6 +11,7 @@ import pytest
 
 from devices.marlin.driver import MarlinGantry
 from devices.marlin.planner import Kinematics, Planner, limited_speed
+from devices.marlin.virtual_settings import VirtualMarlinSettings
 from devices.virtual_hardware import VirtualHardware
 from tests.devices.conftest import FAST_MARLIN, FAST_TIMEOUTS, executed
 
@@ -27,6 +28,16 @@ def test_a_long_move_is_a_trapezoid_of_the_default_acceleration() -> None:
     assert planner.position(1.05)[0] == pytest.approx(300 - 3000 * 0.05**2 / 2)
     assert planner.position(1.2) == (300.0, 0.0, 0.0)
     assert planner.empty(1.2)
+
+
+def test_without_ramps_every_move_is_at_constant_speed() -> None:
+    planner = Planner(ORIGIN, kinematics=Kinematics().without_ramps())
+    planner.add((30.0, 0.0, 0.0), 300.0, now=0.0)  # 0.1 s
+    planner.add((30.0, 0.0, 1.0), 300.0, now=0.0)  # then 0.2 s at Z's 5 mm/s
+    assert planner.position(0.05) == pytest.approx((15.0, 0.0, 0.0))
+    assert planner.position(0.2) == pytest.approx((30.0, 0.0, 0.5))
+    assert planner.next_event(0.2) == pytest.approx(0.3)
+    assert VirtualMarlinSettings().kinematics == Kinematics().without_ramps()
 
 
 def test_a_short_move_is_a_triangle() -> None:
@@ -86,7 +97,7 @@ def test_a_running_block_keeps_its_plan_and_stop_keeps_the_position() -> None:
 
 
 async def test_m400_returns_when_the_profile_ends_and_nothing_is_lost() -> None:
-    slow = replace(FAST_MARLIN, travel_accel_mm_s2=500.0)  # makes the ramps obvious
+    slow = replace(FAST_MARLIN, acceleration=True, travel_accel_mm_s2=500.0)  # obvious ramps
     with VirtualHardware(gantry=slow) as hw:
         driver = MarlinGantry(hw.ports.gantry, timeouts=FAST_TIMEOUTS)
         await driver.connect()

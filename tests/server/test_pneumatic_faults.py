@@ -11,6 +11,7 @@ import csv
 import io
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -93,3 +94,34 @@ def test_a_regulator_dropout_ends_the_trial(served: tuple[Firmwares, ServerProce
     port = rig["details"]["regulator_port"]
     assert f"DeviceTimeout: the regulator on {port} did not answer within 1.10 s" in ended["reason"]
     assert time.monotonic() - t0 < 30
+
+
+def test_every_connect_is_logged_with_the_dialect(served: tuple[Firmwares, ServerProcess]) -> None:
+    firmwares, server = served
+    with server.client() as c:
+        if not hardware_rig(c)["connected"]:  # after the faults above: one more reconnect
+            assert c.post("/rig/hardware/reconnect", timeout=60).status_code == 200
+        events = c.get("/rig/hardware/status").json()["recent_events"]
+    connects = [e["detail"] for e in events if e["kind"] == "connected"]
+    assert len(connects) >= 2  # the start-up connect and at least one reconnect
+    for detail in connects:
+        assert detail.startswith(f"gantry on {firmwares.ports['gantry']}: Marlin 2.x (Marlin 2.0")
+        assert "EMERGENCY_PARSER" in detail
+    assert not [e for e in events if e["kind"] == "warning"]
+
+
+def test_an_unknown_firmware_is_served_with_a_warning(tmp_path: Path) -> None:
+    firmwares = Firmwares("--firmware-name", "Smoothieware edge-3c7b")
+    server = hardware_server(tmp_path, firmwares.ports)
+    try:
+        with server.client() as c:
+            rig = c.get("/rig/hardware/status").json()
+    finally:
+        server.stop()
+        firmwares.stop()
+    assert rig["connected"], rig["last_error"]
+    kinds = [e["kind"] for e in rig["recent_events"]]
+    assert kinds == ["warning", "connected"]
+    warning = rig["recent_events"][0]["detail"]
+    assert "unknown firmware (FIRMWARE_NAME 'Smoothieware edge-3c7b'" in warning
+    assert "falling back to Marlin 2.x" in warning and firmwares.ports["gantry"] in warning
