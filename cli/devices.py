@@ -177,6 +177,26 @@ def gantry_stop() -> None:
     _run(lambda: _with_gantry(go))
 
 
+@gantry_app.command("info")
+def gantry_info() -> None:
+    """Print what M115 said (firmware, the dialect spoken to it, capabilities); no motion."""
+
+    async def go(driver: Any) -> dict[str, Any]:
+        from devices.marlin.lines import identify_firmware
+
+        caps = driver.capabilities
+        identity = identify_firmware(caps.firmware)
+        return {
+            "firmware": caps.firmware,
+            "dialect": identity.dialect,
+            "known": identity.known,
+            "summary": identity.describe(),
+            "capabilities": sorted(name for name, on in caps.flags.items() if on),
+        }
+
+    _run(lambda: _with_gantry(go))
+
+
 # --- regulator ---------------------------------------------------------------------------
 
 _regulator_options: dict[str, Any] = {}

@@ -5,6 +5,9 @@ M115, and an unknown one (or none) talked to as plain Marlin 2.x."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from dataclasses import replace
 
 import pytest
@@ -97,3 +100,20 @@ async def test_an_unknown_firmware_is_driven_as_plain_marlin_2(firmware: str) ->
         if not firmware:
             assert executed(hw, "M410") == ["M410"]
         await driver.close()
+
+
+@pytest.mark.parametrize("firmware", ["Marlin 2.0.9.3 (virtual)", "Repetier_1.0.3"])
+def test_gantry_info_prints_the_dialect(firmware: str) -> None:
+    with VirtualHardware(gantry=replace(FAST_MARLIN, firmware_name=firmware)) as hw:
+        cli = [sys.executable, "-c", "from cli.main import app; app()"]
+        out = subprocess.run(
+            [*cli, "gantry", "--port", hw.ports.gantry, "info"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert (info["firmware"], info["dialect"]) == (firmware, "Marlin 2.x")
+    assert info["known"] is firmware.startswith("Marlin")
+    assert "EMERGENCY_PARSER" in info["capabilities"]
