@@ -79,7 +79,11 @@ class VirtualMarlin:
         """Every received line the firmware refused (checksum, line number)."""
         self.resets = 0
         self._rng = random.Random(self.settings.seed)
-        self._planner = Planner(self.settings.start_mm, blocks=self.settings.planner_blocks)
+        self._planner = Planner(
+            self.settings.start_mm,
+            blocks=self.settings.planner_blocks,
+            kinematics=self.settings.kinematics,
+        )
         self._target: Vec3 = self.settings.start_mm
         """Where the firmware believes the carriage goes (its logical position, M114)."""
         self._offset: Vec3 = (0.0, 0.0, 0.0)
@@ -250,7 +254,8 @@ class VirtualMarlin:
         elif word == "G28":
             if not run.started_motion:
                 run.started_motion = True
-                self._planner.add(self.settings.home_mm, 1e9, self.settings.homing_feed_mm_s, now)
+                home, feed = self.settings.home_mm, self.settings.homing_feed_mm_s
+                self._planner.add(home, 1e9, now, max_feed=feed)
                 self._target = self.settings.home_mm
                 self._offset = (0.0, 0.0, 0.0)
                 return False
@@ -268,7 +273,7 @@ class VirtualMarlin:
                 self._ok_text = " " + position
             else:
                 run.lines.append(position)
-        elif word == "M115":
+        elif word == "M115" and self.settings.firmware_name:
             run.lines.extend(capability_lines(self.settings))
         elif word == "M105":
             run.lines.append("T:25.00 /0.00 B:24.90 /0.00 @:0 B@:0")
@@ -298,7 +303,7 @@ class VirtualMarlin:
                 physical = min(max(value + self._offset[i], 0.0), self.settings.bed_mm[i])
                 target[i] = physical - self._offset[i]
         end = (target[0], target[1], target[2])
-        self._planner.add(self._physical(end), self._feed_mm_s, self.settings.max_feed_mm_s, now)
+        self._planner.add(self._physical(end), self._feed_mm_s, now)
         self._target = end
 
     def _physical(self, logical: Vec3) -> Vec3:
