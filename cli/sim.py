@@ -17,6 +17,7 @@ import typer
 if TYPE_CHECKING:
     from controllers.grasp_modes import GraspMode
     from sim.rig import ForceSensing
+    from sim.sweep import Harm
 
 Triple = tuple[float, float, float]
 
@@ -42,31 +43,36 @@ def _print_summary(summary: dict[str, Any]) -> None:
     if mode["name"] != "original":
         params = ", ".join(f"{k} {v:g}" for k, v in mode.items() if k != "name")
         typer.echo(f"  grasp mode {mode['name']} ({params})")
+    if mode["name"] == "regrasp":
+        typer.echo(f"  attempts {summary['attempts']}")
     if summary["deformation_mm"] > 0:
         typer.echo(f"  deformation {summary['deformation_mm']:.2f} mm (deepest permanent dent)")
 
 
-def _grasp_mode(name: str, inhibit_gain: float | None, closing_speed: float | None) -> GraspMode:
+def _grasp_mode(name: str, **options: float | int | None) -> GraspMode:
     from controllers.errors import ParameterError
     from controllers.grasp_modes import mode_from_options
 
     try:
-        return mode_from_options(name, inhibit_gain, closing_speed)
+        return mode_from_options(name, **options)
     except ParameterError as exc:
         _fail(str(exc))
         raise
 
 
-def _harm(crush: float | None, yield_: float | None) -> tuple[float | None, float | None]:
-    """--crush-force / --yield-force, checked (exit 2 naming the field if out of range)."""
+def _harm(crush: float | None, yield_: float | None, fragile: bool) -> Harm:
+    """--crush-force / --yield-force / --fragile, checked (exit 2 naming the field)."""
     from sim.errors import TaskError
     from sim.objects import preset
+    from sim.sweep import FRAGILE_CRUSH_N
 
+    if fragile and crush is not None:
+        _fail("--fragile draws the crush force: give it or --crush-force, not both")
     try:
         preset("cube").with_overrides(crush_force_n=crush, yield_force_n=yield_).validate()
     except TaskError as exc:
         _fail(str(exc))
-    return crush, yield_
+    return (FRAGILE_CRUSH_N if fragile else crush), yield_
 
 
 def _sweep(
@@ -75,7 +81,7 @@ def _sweep(
     workers: int,
     as_json: bool,
     modes: list[GraspMode],
-    harm: tuple[float | None, float | None],
+    harm: Harm,
     plot: Path | None,
     force_sensing: ForceSensing,
 ) -> None:
@@ -92,7 +98,7 @@ def _sweep(
     if plot is not None:
         from experiments.mode_plot import plot_modes
 
-        plot_modes(results, plot, harm[0])
+        plot_modes(results, plot, harm[0] if not isinstance(harm[0], tuple) else None)
     if as_json:
         one = len(modes) == 1
         typer.echo(json.dumps(summaries[modes[0].name] if one else {"modes": summaries}))
@@ -110,7 +116,8 @@ def _print_sweep(name: str, summary: dict[str, Any]) -> None:
     typer.echo(
         f"  peak grip force mean {summary['peak_grip_force_mean_n']:.1f} N,"
         f" max {summary['peak_grip_force_max_n']:.1f} N;"
-        f" mean deformation {summary['deformation_mean_mm']:.2f} mm"
+        f" mean deformation {summary['deformation_mean_mm']:.2f} mm;"
+        f" mean attempts {summary['attempts_mean']:.2f}"
     )
     for reason, seeds in summary["failure_seeds"].items():
         typer.echo(f"  {len(seeds)} x {reason}  (seeds {', '.join(map(str, seeds))})")
@@ -163,7 +170,7 @@ def sim(
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
     workers: Annotated[int, typer.Option("--workers", help="processes for --sweep")] = 2,
     grasp_mode: Annotated[
-        str, typer.Option("--grasp-mode", help="original, force-inhibit or force-cap")
+        str, typer.Option("--grasp-mode", help="original, force-inhibit, force-cap or regrasp")
     ] = "original",
     inhibit_gain: Annotated[
         float | None,
@@ -172,12 +179,46 @@ def sim(
     closing_speed: Annotated[
         float | None,
         typer.Option(
-            "--closing-speed", help="force-cap: jaw closing, mm/s, 0.5..50", show_default="2"
+            "--closing-speed",
+            help="force-cap, regrasp: jaw closing, mm/s, 0.5..50",
+            show_default="2",
         ),
+    ] = None,
+    squeeze_speed: Annotated[
+        float | None,
+        typer.Option(
+            "--squeeze-speed",
+            help="regrasp: closing after the touch, mm/s, 0.05..5",
+            show_default="0.5",
+        ),
+    ] = None,
+    max_attempts: Annotated[
+        int | None,
+        typer.Option("--max-attempts", help="regrasp: attempts, 2..6", show_default="4"),
+    ] = None,
+    first_grip: Annotated[
+        float | None,
+        typer.Option("--first-grip", help="regrasp: first grip threshold, N", show_default="3"),
+    ] = None,
+    grip_step: Annotated[
+        float | None,
+        typer.Option(
+            "--grip-step", help="regrasp: threshold rise per attempt, N", show_default="4"
+        ),
+    ] = None,
+    close_time: Annotated[
+        float | None,
+        typer.Option("--close-time", help="regrasp: phase III time limit, s", show_default="30"),
     ] = None,
     crush_force: Annotated[
         float | None, typer.Option("--crush-force", help="fragile object: breaks above N")
     ] = None,
+    fragile: Annotated[
+        bool,
+        typer.Option(
+            "--fragile", help="crush force drawn from 5-20 N, a mass friction holds under it"
+        ),
+    ] = False,
     yield_force: Annotated[
         float | None,
         typer.Option("--yield-force", help="deformable object: dents above N (4 N/mm)"),
@@ -206,8 +247,19 @@ def sim(
     if force_sensing not in ("contact", "proxy"):
         _fail(f"--force-sensing must be contact or proxy, got {force_sensing!r}")
     sensing = cast("ForceSensing", force_sensing)
-    mode = _grasp_mode(grasp_mode, inhibit_gain, closing_speed)
-    harm = _harm(crush_force, yield_force)
+    mode = _grasp_mode(
+        grasp_mode,
+        inhibit_gain=inhibit_gain,
+        closing_speed_mm_s=closing_speed,
+        squeeze_speed_mm_s=squeeze_speed,
+        max_attempts=max_attempts,
+        first_grip_n=first_grip,
+        grip_step_n=grip_step,
+        close_time_s=close_time,
+    )
+    harm = _harm(crush_force, yield_force, fragile)
+    if fragile and sweep is None and replay_seed is None:
+        _fail("--fragile applies to --sweep N and --replay-seed S")
     if compare_modes and sweep is None:
         _fail("--compare-modes needs --sweep N")
     if sweep is not None:

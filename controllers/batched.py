@@ -18,20 +18,25 @@ from controllers.encoding import (
     JAW_MAX_MM,
     POSITION_ORIGIN,
     POSITION_SPAN_M,
+    READINGS,
 )
 from controllers.errors import ObservationError, ParameterError
-from controllers.grasper import check_readings
-from controllers.grasper_design import DT_S, phase_of
+from controllers.grasp_modes import GraspMode
+from controllers.grasper import check_readings, head
+from controllers.grasper_design import COMMANDS, DT_S, MOTOR, phase_of
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
 from controllers.versions import resolve
-from controllers.weights_io import load_layers
+from controllers.weights_io import load_layers, read_metadata, thresholds_of
 
 _DTYPE = np.float32
 
 
 class BatchedGrasperController:
-    """``batch`` independent controllers; ``step`` takes readings (B, 12), returns (B, 4)."""
+    """``batch`` independent controllers; ``step`` takes readings (B, 12), returns (B, 4).
+
+    ``layers`` are the network as run, a grasp mode's circuit included (``load`` adds it).
+    """
 
     def __init__(self, layers: list[Layer], batch: int, weights_sha256: str) -> None:
         if batch < 1:
@@ -58,18 +63,23 @@ class BatchedGrasperController:
                 )
             )
         self._readings = net.slices["readings"]
-        self._command = net.slices["command"]
-        self._motor = net.slices["motor"]
+        self._command = head(net.slices["command"], len(COMMANDS))
+        self._motor = head(net.slices["motor"], len(MOTOR))
         self._fresh = np.ones(batch, dtype=bool)
         self._scale = np.array([POSITION_SPAN_M] * 3 + [JAW_MAX_MM], dtype=np.float64)
         self._origin = np.array([*POSITION_ORIGIN, 0.0])
         self.reset()
 
     @classmethod
-    def load(cls, batch: int, version: str | Path | None = None) -> BatchedGrasperController:
-        """``batch`` controllers of a version name or weights file (default: the default)."""
-        layers, digest = load_layers(resolve(version))
-        return cls(layers, batch, digest)
+    def load(
+        cls, batch: int, version: str | Path | None = None, grasp_mode: GraspMode | None = None
+    ) -> BatchedGrasperController:
+        """``batch`` controllers of a version name or weights file (default: the default),
+        with the circuit of ``grasp_mode`` added (default ``original``)."""
+        weights = resolve(version)
+        layers, digest = load_layers(weights)
+        mode = grasp_mode if grasp_mode is not None else GraspMode()
+        return cls(mode.apply(layers, thresholds_of(read_metadata(weights))), batch, digest)
 
     def reset(self, which: ArrayLike | None = None) -> None:
         """Put all controllers (or the boolean/index selection ``which``) back in phase I."""
@@ -109,6 +119,17 @@ class BatchedGrasperController:
             np.clip(u[out], 0.0, 1.0, out=y[out])
         motor = y[self._motor].T.astype(np.float64)
         return self._origin + self._scale * motor
+
+    @property
+    def neuron_names(self) -> list[str]:
+        """The neurons of ``activities``, as the keys of ``GrasperController.activities``."""
+        return [name for name in self.network.names if name not in READINGS]
+
+    @property
+    def activities(self) -> NDArray[np.float64]:
+        """Every neuron's activity, shape (B, neurons), in ``neuron_names`` order."""
+        index = [self.network.index[name] for name in self.neuron_names]
+        return self._y[index].T.astype(np.float64)
 
     @property
     def phases(self) -> NDArray[np.int64]:

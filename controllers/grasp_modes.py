@@ -24,20 +24,40 @@ with conductances derived here (docs/controller.md, "Grasp modes", draws each ci
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from controllers.encoding import FORCE_SPAN_N, JAW_MAX_MM, Thresholds
 from controllers.errors import ParameterError
 from controllers.grasper_design import DT_S, MOTOR_TAU_S
-from controllers.network import Layer, LayerBuilder
+from controllers.mode_layers import extend, rebuild, replace_layers
+from controllers.network import Layer
+from controllers.regrasp import regrasp_circuit
 
-GRASP_MODES = ("original", "force-inhibit", "force-cap")
+GRASP_MODES = ("original", "force-inhibit", "force-cap", "regrasp")
 INHIBIT_GAIN_RANGE = (0.25, 4.0)
 CLOSING_SPEED_RANGE_MM_S = (0.5, 50.0)
+MAX_ATTEMPTS_RANGE = (2, 6)
+FIRST_GRIP_RANGE_N = (1.0, 15.0)
+GRIP_STEP_RANGE_N = (0.5, 10.0)
+CLOSE_TIME_RANGE_S = (5.0, 100.0)
 DEFAULT_INHIBIT_GAIN = 2.0
 DEFAULT_CLOSING_SPEED_MM_S = 2.0
+DEFAULT_MAX_ATTEMPTS = 3
+DEFAULT_FIRST_GRIP_N = 3.0
+DEFAULT_GRIP_STEP_N = 6.0
+DEFAULT_CLOSE_TIME_S = 20.0
+DEFAULT_SQUEEZE_SPEED_MM_S = 0.5
+SQUEEZE_SPEED_RANGE_MM_S = (0.05, 5.0)
+MODE_PARAMETERS = {
+    "force-inhibit": ("inhibit_gain",),
+    "force-cap": ("closing_speed_mm_s",),
+    "regrasp": ("closing_speed_mm_s", "squeeze_speed_mm_s", "max_attempts", "first_grip_n",
+                "grip_step_n", "close_time_s"),
+}  # fmt: skip
+"""The parameters each mode uses (and records), by name."""
+ALL_PARAMETERS = ("inhibit_gain", "closing_speed_mm_s", "squeeze_speed_mm_s", "max_attempts",
+                  "first_grip_n", "grip_step_n", "close_time_s")  # fmt: skip
 
 SQUEEZE_SPAN_N = 10.0
 """``F_squeeze`` rises from 0 to 1 over this many newtons of mean force above F_grip."""
@@ -63,6 +83,11 @@ class GraspMode:
     name: str = "original"
     inhibit_gain: float = DEFAULT_INHIBIT_GAIN
     closing_speed_mm_s: float = DEFAULT_CLOSING_SPEED_MM_S
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS
+    first_grip_n: float = DEFAULT_FIRST_GRIP_N
+    grip_step_n: float = DEFAULT_GRIP_STEP_N
+    close_time_s: float = DEFAULT_CLOSE_TIME_S
+    squeeze_speed_mm_s: float = DEFAULT_SQUEEZE_SPEED_MM_S
 
     def __post_init__(self) -> None:
         if self.name not in GRASP_MODES:
@@ -73,15 +98,26 @@ class GraspMode:
         _check_range(
             "closing_speed_mm_s", self.closing_speed_mm_s, CLOSING_SPEED_RANGE_MM_S, " mm/s"
         )
+        if isinstance(self.max_attempts, bool) or not isinstance(self.max_attempts, int):
+            raise ParameterError(f"max_attempts must be a whole number, got {self.max_attempts!r}")
+        _check_range("max_attempts", self.max_attempts, MAX_ATTEMPTS_RANGE, "")
+        _check_range("first_grip_n", self.first_grip_n, FIRST_GRIP_RANGE_N, " N")
+        _check_range("grip_step_n", self.grip_step_n, GRIP_STEP_RANGE_N, " N")
+        _check_range("close_time_s", self.close_time_s, CLOSE_TIME_RANGE_S, " s")
+        _check_range(
+            "squeeze_speed_mm_s", self.squeeze_speed_mm_s, SQUEEZE_SPEED_RANGE_MM_S, " mm/s"
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The mode as recorded in a trial's configuration (only the parameters it uses)."""
-        params: dict[str, Any] = {"name": self.name}
-        if self.name == "force-inhibit":
-            params["inhibit_gain"] = self.inhibit_gain
-        if self.name == "force-cap":
-            params["closing_speed_mm_s"] = self.closing_speed_mm_s
-        return params
+        used = MODE_PARAMETERS.get(self.name, ())
+        return {"name": self.name, **{key: getattr(self, key) for key in used}}
+
+    def grip_thresholds_n(self, grip_n: float) -> list[float]:
+        """The grip threshold of each attempt (one attempt, ``grip_n``, but in regrasp)."""
+        if self.name != "regrasp":
+            return [grip_n]
+        return [self.first_grip_n + a * self.grip_step_n for a in range(self.max_attempts)]
 
     def apply(self, layers: list[Layer], thresholds: Thresholds) -> list[Layer]:
         """The network of this mode: ``layers`` with the mode's neurons and synapses added."""
@@ -89,6 +125,11 @@ class GraspMode:
             return _force_inhibit(layers, thresholds.grip_n, self.inhibit_gain)
         if self.name == "force-cap":
             return _force_cap(layers, self.closing_speed_mm_s)
+        if self.name == "regrasp":
+            capped = _force_cap(layers, self.closing_speed_mm_s)
+            return regrasp_circuit(capped, thresholds.grip_n, self.first_grip_n, self.grip_step_n,
+                                   self.max_attempts, self.close_time_s,
+                                   self.closing_speed_mm_s, self.squeeze_speed_mm_s)  # fmt: skip
         return layers
 
 
@@ -96,30 +137,6 @@ def _check_range(label: str, value: float, bounds: tuple[float, float], unit: st
     lo, hi = bounds
     if not (math.isfinite(value) and lo <= value <= hi):
         raise ParameterError(f"{label} must lie in [{lo}, {hi}]{unit}, got {value}")
-
-
-def extend(layer: Layer, neurons: Sequence[str] = (), inputs: Sequence[str] = ()) -> LayerBuilder:
-    """A builder holding ``layer``'s parameters with extra (empty) neurons and inputs."""
-    lb = LayerBuilder(layer.name, [*layer.neurons, *neurons], [*layer.inputs, *inputs])
-    n, m = layer.n, len(layer.inputs)
-    lb.W[:n, :m], lb.V[:n, :m] = layer.W, layer.V
-    lb.b[:n], lb.tau[:n] = layer.b, layer.tau
-    lb.E_lo[:n], lb.E_hi[:n] = layer.E_lo, layer.E_hi
-    return lb
-
-
-def _build(lb: LayerBuilder, old: Layer) -> Layer:
-    """Build ``lb``, keeping ``old``'s synapse mask (trained zeros stay trainable)."""
-    layer = lb.build()
-    mask = (layer.W != 0) | (layer.V != 0)
-    mask[: old.n, : len(old.inputs)] |= old.mask
-    return Layer(layer.name, layer.neurons, layer.inputs, layer.tau, layer.b, layer.W,
-                 layer.V, layer.E_lo, layer.E_hi, mask)  # fmt: skip
-
-
-def _replace(layers: list[Layer], *new: Layer) -> list[Layer]:
-    by_name = {layer.name: layer for layer in new}
-    return [by_name.get(layer.name, layer) for layer in layers]
 
 
 def _force_inhibit(layers: list[Layer], grip_n: float, gain: float) -> list[Layer]:
@@ -135,7 +152,9 @@ def _force_inhibit(layers: list[Layer], grip_n: float, gain: float) -> list[Laye
     ib = extend(inter, inputs=["squeeze_brake"])
     ib.synapse("Jaw", "squeeze_brake", gain, BRAKE_E)
     ib.synapse("jaw_off", "squeeze_brake", gain, 1.0 - BRAKE_E)
-    return _replace(layers, _build(rb, receptor), _build(tb, transition), _build(ib, inter))
+    return replace_layers(
+        layers, rebuild(rb, receptor), rebuild(tb, transition), rebuild(ib, inter)
+    )
 
 
 def _force_cap(layers: list[Layer], closing_speed_mm_s: float) -> list[Layer]:
@@ -154,17 +173,16 @@ def _force_cap(layers: list[Layer], closing_speed_mm_s: float) -> list[Layer]:
     mb.synapse("Jaw_c", "jaw_off", (_JAW_TAU_S + DT_S) / _JAW_TAU_S, 0.0)
     mb.current("Jaw_c", "Jaw_c", 1.0)
     mb.neuron("Jaw_c", 0.0, tau=_JAW_TAU_S)
-    return _replace(layers, _build(ib, inter), _build(mb, motor))
+    return replace_layers(layers, rebuild(ib, inter), rebuild(mb, motor))
 
 
-def mode_from_options(
-    name: str, inhibit_gain: float | None, closing_speed_mm_s: float | None
-) -> GraspMode:
-    """A ``GraspMode`` from optional CLI/API values (``None``: the default)."""
-    return GraspMode(
-        name=name,
-        inhibit_gain=DEFAULT_INHIBIT_GAIN if inhibit_gain is None else float(inhibit_gain),
-        closing_speed_mm_s=DEFAULT_CLOSING_SPEED_MM_S
-        if closing_speed_mm_s is None
-        else float(closing_speed_mm_s),
-    )
+def mode_from_options(name: str, **options: float | int | None) -> GraspMode:
+    """A ``GraspMode`` from optional CLI/API values by parameter name (``None``: default)."""
+    given = {key: value for key, value in options.items() if value is not None}
+    unknown = set(given) - set(ALL_PARAMETERS)
+    if unknown:
+        raise ParameterError(f"unknown grasp-mode parameters: {', '.join(sorted(unknown))}")
+    try:
+        return GraspMode(name=name, **given)  # type: ignore[arg-type]
+    except TypeError as exc:
+        raise ParameterError(str(exc)) from None

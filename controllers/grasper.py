@@ -34,7 +34,7 @@ from controllers.encoding import (
 )
 from controllers.errors import ObservationError, ParameterError
 from controllers.grasp_modes import GraspMode
-from controllers.grasper_design import COMMANDS, DT_S
+from controllers.grasper_design import COMMANDS, DT_S, MOTOR
 from controllers.network import Layer
 from controllers.runtime import CompiledNetwork
 from controllers.versions import resolve
@@ -135,6 +135,11 @@ def as_readings(observation: ObservationLike) -> list[float]:
     return vals
 
 
+def head(block: slice, n: int) -> slice:
+    """The first ``n`` neurons of a layer's block (a grasp mode appends its own after them)."""
+    return slice(block.start, block.start + n)
+
+
 class GrasperController:
     """One SNS grasper controller: reset, then one ``step`` per control period."""
 
@@ -169,8 +174,9 @@ class GrasperController:
             lag = (lay.tau, self._u[lay.out], np.empty(n)) if lay.dynamic else None
             self._plan.append((lay.full, buf, num, den, y_out, lag, zeros[:n], ones[:n]))
         self._readings = net.slices["readings"]
-        self._command = net.slices["command"]
-        self._motor = net.slices["motor"]
+        self._command = head(net.slices["command"], len(COMMANDS))
+        self._motor = head(net.slices["motor"], len(MOTOR))
+        self._retries = np.array([net.index[n] for n in net.names if n.startswith("retry_")], int)
         self._y_readings = self._y[self._readings]
         self._y_motor = self._y[self._motor]
         self._neurons = [name for name in net.names if name not in READINGS]
@@ -250,6 +256,11 @@ class GrasperController:
     @property
     def phase_name(self) -> str:
         return PHASE_NAMES[self.phase - 1]
+
+    @property
+    def attempts(self) -> int:
+        """Grasp attempts so far: 1, plus one per latched retry neuron (``regrasp`` mode)."""
+        return 1 + int(np.count_nonzero(self._y[self._retries] > 0.5))
 
     @property
     def activities(self) -> dict[str, float]:

@@ -12,14 +12,24 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 from controllers.grasp_modes import (
+    CLOSE_TIME_RANGE_S,
     CLOSING_SPEED_RANGE_MM_S,
+    DEFAULT_CLOSE_TIME_S,
     DEFAULT_CLOSING_SPEED_MM_S,
+    DEFAULT_FIRST_GRIP_N,
+    DEFAULT_GRIP_STEP_N,
     DEFAULT_INHIBIT_GAIN,
+    DEFAULT_MAX_ATTEMPTS,
+    DEFAULT_SQUEEZE_SPEED_MM_S,
+    FIRST_GRIP_RANGE_N,
+    GRIP_STEP_RANGE_N,
     INHIBIT_GAIN_RANGE,
+    MAX_ATTEMPTS_RANGE,
+    SQUEEZE_SPEED_RANGE_MM_S,
 )
 
 RigName = Literal["sim", "virtual", "hardware"]
-GraspModeName = Literal["original", "force-inhibit", "force-cap"]
+GraspModeName = Literal["original", "force-inhibit", "force-cap", "regrasp"]
 HarmForce = Annotated[float, Field(gt=0.0, le=1000.0, allow_inf_nan=False)]
 TrialStatus = Literal["queued", "running", "succeeded", "failed", "aborted", "interrupted"]
 Coordinate = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False, strict=True)]
@@ -83,7 +93,23 @@ class TrialOptions(Strict):
         DEFAULT_INHIBIT_GAIN, INHIBIT_GAIN_RANGE, "force-inhibit: gain of the force brake"
     )
     closing_speed_mm_s: float = _mode_parameter(
-        DEFAULT_CLOSING_SPEED_MM_S, CLOSING_SPEED_RANGE_MM_S, "force-cap: jaw closing, mm/s"
+        DEFAULT_CLOSING_SPEED_MM_S, CLOSING_SPEED_RANGE_MM_S, "force-cap, regrasp: closing, mm/s"
+    )
+    squeeze_speed_mm_s: float = _mode_parameter(
+        DEFAULT_SQUEEZE_SPEED_MM_S, SQUEEZE_SPEED_RANGE_MM_S, "regrasp: closing after the touch"
+    )
+    max_attempts: int = Field(
+        DEFAULT_MAX_ATTEMPTS, ge=MAX_ATTEMPTS_RANGE[0], le=MAX_ATTEMPTS_RANGE[1], strict=True,
+        description="grasp mode regrasp: attempts before a failure stands",
+    )  # fmt: skip
+    first_grip_n: float = _mode_parameter(
+        DEFAULT_FIRST_GRIP_N, FIRST_GRIP_RANGE_N, "regrasp: grip threshold of attempt 1, N"
+    )
+    grip_step_n: float = _mode_parameter(
+        DEFAULT_GRIP_STEP_N, GRIP_STEP_RANGE_N, "regrasp: threshold rise per attempt, N"
+    )
+    close_time_s: float = _mode_parameter(
+        DEFAULT_CLOSE_TIME_S, CLOSE_TIME_RANGE_S, "regrasp: phase III time limit, s"
     )
 
 
@@ -137,6 +163,9 @@ class TrialSummary(BaseModel):
         None, description="where the object ended (rigs that know it: simulation)"
     )
     wall_time_s: float | None = Field(None, description="wall-clock duration of the run")
+    crushed: bool = Field(False, description="a fragile object was crushed")
+    deformation_mm: float = Field(0.0, description="deepest permanent dent of the object, mm")
+    attempts: int = Field(1, description="grasp attempts made (regrasp mode)")
     phases: list[PhaseSpanOut]
     max_forces_n: list[float]
     max_total_force_n: float

@@ -1,5 +1,8 @@
 """A trial's summary, accumulated step by step: phases with times, durations, max forces.
 
+What only the episode runner knows is taken from its result: whether the object was
+crushed, its permanent deformation (mm) and the grasp attempts made (``regrasp``).
+
 Built incrementally in the control loop (O(1) per step) so that finishing a trial never
 re-reads its steps.
 """
@@ -86,6 +89,9 @@ class SummaryBuilder:
                 else None
             ),
             "wall_time_s": episode.wall_time_s if episode is not None else None,
+            "crushed": episode.crushed if episode is not None else False,
+            "deformation_mm": episode.deformation_mm if episode is not None else 0.0,
+            "attempts": episode.attempts if episode is not None else 1,
             "phases": [span.as_dict() for span in self.spans],
             "max_forces_n": list(self.max_forces),
             "max_total_force_n": self.max_total_force,

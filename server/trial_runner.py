@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, cast
 
-from controllers.grasp_modes import GraspMode
+from controllers.grasp_modes import ALL_PARAMETERS, GraspMode, mode_from_options
 from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import Rig, RigDescription, Workspace
@@ -118,8 +118,8 @@ def prepare_trial(
         "realtime": paced,
         "control_period_s": description.control_period_s,
         "max_duration_s": request.options.max_duration_s,
-        "grasp_mode": GraspMode(
-            request.grasp_mode, request.options.inhibit_gain, request.options.closing_speed_mm_s
+        "grasp_mode": mode_from_options(
+            request.grasp_mode, **{k: getattr(request.options, k) for k in ALL_PARAMETERS}
         ).to_dict(),
         "software_version": services.software_version,
     }

@@ -18,7 +18,8 @@ the rig). It calls ``rig.stop()`` whenever the episode ends without reaching pha
 Harm to the object (``sim.deformation``) is judged from the jaw forces the rig reports:
 a fragile object whose crush force a jaw exceeds ends the episode as failed, reason
 ``crushed in phase III (close_grasper) after 9.1 s: jaw 2 pressed 23.4 N, ...`` (the rig
-is stopped); a deformable object's permanent dent is reported as ``deformation_mm``.
+is stopped); a deformable object's permanent dent is reported as ``deformation_mm``. A
+controller's ``attempts`` count (``regrasp`` mode) is reported as ``attempts`` (else 1).
 
 A timeout's reason says what the phase still lacked (``sim.shortfall``), e.g. ``timeout
 in phase III (close_grasper) after 120.0 s: jaw 3 at 6.1 N of the 15 N grip threshold
@@ -159,6 +160,8 @@ class EpisodeResult:
     crushed: bool = False
     deformation_mm: float = 0.0
     """Deepest permanent dent left in a plastically deformable object (0 otherwise)."""
+    attempts: int = 1
+    """Grasp attempts the controller made (``regrasp`` mode: 1 + its retries)."""
     timing_s: dict[str, float] = field(default_factory=dict)
     """Wall time spent in the rig, the controller and record keeping."""
 
@@ -178,6 +181,7 @@ class EpisodeResult:
             "max_jaw_force_n": round(self.max_jaw_force_n, 4),
             "crushed": self.crushed,
             "deformation_mm": round(self.deformation_mm, 4),
+            "attempts": self.attempts,
             "steps": len(self.steps),
         }
 
@@ -331,5 +335,6 @@ async def run_episode(
         steps=steps,
         crushed=harm.crushed_by is not None,
         deformation_mm=harm.deformation_mm,
+        attempts=int(getattr(controller, "attempts", 1)),
         timing_s=timing,
     )

@@ -37,9 +37,13 @@ BED_HALF_M = 0.255
 START_RISE_M = 0.01
 """The start lies up to this far above the object's hover height."""
 Span = tuple[float, float]
-Harm = tuple[float | None, float | None]
-"""(crush force, yield force) of every object of a sweep, N; None: not fragile / rigid."""
+Harm = tuple[float | Span | None, float | None]
+"""(crush force, yield force) of every object of a sweep, N; None: not fragile / rigid. A
+crush force given as a span (lo, hi) is drawn per task, with a mass friction can hold."""
 NO_HARM: Harm = (None, None)
+FRAGILE_CRUSH_N: Span = (5.0, 20.0)
+"""The crush forces of ``grasper sim --sweep N --fragile``."""
+GRAVITY_M_S2 = 9.81
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +102,12 @@ def random_task(
     draws stay the same)."""
     rng = np.random.default_rng(seed)
     crush, yield_ = harm
-    obj = replace(_random_object(rng, ranges), crush_force_n=crush, yield_force_n=yield_)
+    obj = _random_object(rng, ranges)
+    if isinstance(crush, tuple):
+        obj = fragile_object(obj, crush, np.random.default_rng([seed, 1]), ranges)
+    else:
+        obj = replace(obj, crush_force_n=crush)
+    obj = replace(obj, yield_force_n=yield_)
     r = obj.circumradius_xy
     half = obj.height / 2
     platform = float(rng.uniform(*ranges.platform_z_m))
@@ -123,6 +132,28 @@ def random_task(
     )
     task.validate()
     return task
+
+
+def holdable_mass_kg(crush_force_n: float, friction: float) -> float:
+    """The heaviest mass friction holds under a crush force: m g <= mu F_crush.
+
+    Three jaws pressing F each hold m g <= 3 mu F (the friction cone of each contact, the
+    normals horizontal), so such an object is held at a third of its crush force; and
+    pushing it across the platform (friction mu m g <= mu^2 F_crush) takes less than it.
+    """
+    return friction * crush_force_n / GRAVITY_M_S2
+
+
+def fragile_object(
+    obj: ObjectSpec, crush_n: Span, rng: np.random.Generator, ranges: SweepRanges
+) -> ObjectSpec:
+    """``obj`` made fragile: a crush force uniform on ``crush_n``, the mass redrawn at the
+    same place of its range but capped to what friction holds (``holdable_mass_kg``)."""
+    crush = float(rng.uniform(*crush_n))
+    lo, hi = ranges.mass_kg
+    top = max(lo, min(hi, holdable_mass_kg(crush, obj.friction)))
+    share = (obj.mass_kg - lo) / (hi - lo) if hi > lo else 0.0
+    return replace(obj, crush_force_n=crush, mass_kg=lo + share * (top - lo))
 
 
 def failure_cause(reason: str) -> str:
@@ -160,7 +191,7 @@ def run_seed_episode(
 
     The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
     ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
-    peak_forces_n, crushed, deformation_mm, final_object_position, calibration`` (the
+    peak_forces_n, crushed, deformation_mm, attempts, final_object_position, calibration`` (the
     sim's profile ids).
     """
     import asyncio
@@ -201,6 +232,7 @@ def run_seed_episode(
             "peak_forces_n": [round(p, 4) for p in peaks.peaks],
             "crushed": summary["crushed"],
             "deformation_mm": summary["deformation_mm"],
+            "attempts": summary["attempts"],
             "final_object_position": summary["final_object_position"],
             "calibration": calibration,
         }

@@ -10,37 +10,19 @@ import numpy as np
 import pytest
 
 from controllers import GrasperController, ParameterError
-from controllers.encoding import READINGS, encode
 from controllers.grasp_modes import GraspMode, mode_from_options
-from controllers.network import Layer
 from controllers.scripted import run_pick_and_place
 from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
+from tests.controllers.mode_circuits import encoded_forces, evaluate, mode_layers
 
 F_GRIP = 15.0
 CUBE_START, CUBE, TARGET = (-0.1, -0.1, -0.285), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335)
 
 
-def _layers(mode: GraspMode) -> dict[str, Layer]:
-    return {layer.name: layer for layer in GrasperController.load(grasp_mode=mode).layers}
-
-
-def _eval(layer: Layer, values: dict[str, float], u_prev: np.ndarray | None = None) -> dict:
-    """The layer's activities for inputs given by name (missing inputs are 0)."""
-    x = np.array([values.get(name, 0.0) for name in layer.inputs])
-    tau = layer.tau if u_prev is not None else None
-    u = layer.potentials(x, u_prev if tau is not None else None, 0.1)
-    return dict(zip(layer.neurons, layer.activity(u), strict=True)) | {"_u": u}
-
-
-def _encoded(forces: tuple[float, float, float]) -> dict[str, float]:
-    s = encode(np.array([0.0] * 9 + list(forces)))
-    return dict(zip(READINGS, s.tolist(), strict=True))
-
-
 def test_original_mode_is_the_shipped_network_bit_for_bit() -> None:
     shipped, _ = load_layers(DEFAULT_WEIGHTS)
-    for mode_layers in (GrasperController.load().layers, _layers(GraspMode("original")).values()):
-        for a, b in zip(shipped, mode_layers, strict=True):
+    for loaded in (GrasperController.load().layers, mode_layers(GraspMode("original")).values()):
+        for a, b in zip(shipped, loaded, strict=True):
             assert a.neurons == b.neurons and a.inputs == b.inputs
             for f in ("tau", "b", "W", "V", "E_lo", "E_hi", "mask"):
                 assert np.array_equal(getattr(a, f), getattr(b, f)), (a.name, f)
@@ -52,50 +34,50 @@ def test_force_inhibit_circuit_neuron_by_neuron(gain: float) -> None:
     close_grasper was on (then below 2e-5 of it); with a jaw phase on, Jaw is fully on while
     gain * brake * 10 N <= 3.11 N, silent from 4.26 N, non-increasing between; jaw_off is
     its exact complement; without a jaw phase Jaw stays silent whatever the force."""
-    layers = _layers(GraspMode("force-inhibit", inhibit_gain=gain))
-    plain = _layers(GraspMode())
+    layers = mode_layers(GraspMode("force-inhibit", inhibit_gain=gain))
+    plain = mode_layers(GraspMode())
     jaw_prev = 1.0
     for e in np.linspace(-5.0, 12.0, 341):
         forces = (F_GRIP + e + 2.0, F_GRIP + e, F_GRIP + e - 2.0)
-        rec = _eval(layers["receptor"], _encoded(forces))
+        rec = evaluate(layers["receptor"], encoded_forces(forces))
         squeeze = rec["F_squeeze"]
         assert squeeze == pytest.approx(np.clip(e / 10.0, 0, 1), abs=1e-12)
-        ref = _eval(plain["receptor"], _encoded(forces))
+        ref = evaluate(plain["receptor"], encoded_forces(forces))
         assert all(rec[n] == ref[n] for n in plain["receptor"].neurons)
         for phase in ("lift_object", "move_to_target", "reach_target"):
-            brake = _eval(layers["transition"], {phase: 1.0, "F_squeeze": squeeze})
+            brake = evaluate(layers["transition"], {phase: 1.0, "F_squeeze": squeeze})
             assert brake["squeeze_brake"] == pytest.approx(squeeze, abs=1e-12)
             for close in (0.55, 1.0):
-                closing = _eval(
+                closing = evaluate(
                     layers["transition"], {"close_grasper": close, "F_squeeze": squeeze}
                 )
                 assert closing["squeeze_brake"] <= 2e-5 * squeeze
         for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
-            inter = _eval(layers["inter"], {phase: 1.0, "squeeze_brake": squeeze})
+            inter = evaluate(layers["inter"], {phase: 1.0, "squeeze_brake": squeeze})
             jaw = inter["Jaw"]
             if gain * e <= 3.11:
                 assert jaw == 1.0
             if gain * e >= 4.27:
                 assert jaw == 0.0
             assert inter["jaw_off"] == pytest.approx(1.0 - jaw, abs=1e-12)
-            others = _eval(plain["inter"], {phase: 1.0})
+            others = evaluate(plain["inter"], {phase: 1.0})
             for n in ("Obj", "Tar", "dz", "dz_off", "obj_off", "tar_off"):
                 assert inter[n] == others[n]
         assert jaw <= jaw_prev + 1e-12
         jaw_prev = jaw
         for phase in ("move_to_object", "reach_object", "release_object", "retract_grasper"):
-            inter = _eval(layers["inter"], {phase: 1.0, "squeeze_brake": squeeze})
+            inter = evaluate(layers["inter"], {phase: 1.0, "squeeze_brake": squeeze})
             assert inter["Jaw"] == 0.0 and inter["jaw_off"] == 1.0
 
 
 def test_force_cap_track_neuron_is_close_and_not_yet_lifting() -> None:
     """Jaw_track is close_grasper AND NOT lift_object: on once close_grasper - lift_object
     >= 0.55, off while it is <= 0.5 (so off in the hand-over step, when both are on)."""
-    inter = _layers(GraspMode("force-cap"))["inter"]
+    inter = mode_layers(GraspMode("force-cap"))["inter"]
     grid = np.linspace(0.0, 1.0, 41)
     for close in grid:
         for lift in grid:
-            track = _eval(inter, {"close_grasper": close, "lift_object": lift})["Jaw_track"]
+            track = evaluate(inter, {"close_grasper": close, "lift_object": lift})["Jaw_track"]
             if close - lift >= 0.55:
                 assert track == 1.0, (close, lift, track)
             if close - lift <= 0.5:
@@ -107,13 +89,13 @@ def test_force_cap_jaw_command_ramps_holds_and_opens(speed: float) -> None:
     """Jaw_c (activity = command / 19 mm): tracking adds speed * dt / 19 mm per step (capped
     at fully closed), with neither drive it keeps its value exactly, jaw_off opens it with
     the paper's 0.3 s time constant (factor 0.75 per 0.1 s step)."""
-    motor = _layers(GraspMode("force-cap", closing_speed_mm_s=speed))["motor"]
+    motor = mode_layers(GraspMode("force-cap", closing_speed_mm_s=speed))["motor"]
     row = motor.neurons.index("Jaw_c")
     u = np.zeros(motor.n)
     u[row] = 0.0
     for _ in range(400):
         prev = u[row]
-        out = _eval(motor, {"Jaw_track": 1.0, "Jaw_c": min(prev, 1.0)}, u)
+        out = evaluate(motor, {"Jaw_track": 1.0, "Jaw_c": min(prev, 1.0)}, u)
         u = out["_u"]
         if prev + speed * 0.1 / 19.0 <= 1.0:
             assert u[row] == pytest.approx(prev + speed * 0.1 / 19.0, abs=1e-12)
@@ -121,9 +103,9 @@ def test_force_cap_jaw_command_ramps_holds_and_opens(speed: float) -> None:
     assert out["Jaw_c"] == 1.0
     for held in (0.0, 0.37, 0.8123, 1.0):
         u[row] = held
-        out = _eval(motor, {"Jaw_c": held}, u)
+        out = evaluate(motor, {"Jaw_c": held}, u)
         assert out["_u"][row] == pytest.approx(held, abs=1e-15)
-        out = _eval(motor, {"Jaw_c": held, "jaw_off": 1.0}, u)
+        out = evaluate(motor, {"Jaw_c": held, "jaw_off": 1.0}, u)
         assert out["_u"][row] == pytest.approx(0.75 * held, abs=1e-12)
 
 
@@ -163,12 +145,14 @@ def test_bad_modes_and_parameters_are_refused(kwargs: dict, message: str) -> Non
 
 
 def test_options_default_and_record_only_what_the_mode_uses() -> None:
-    assert mode_from_options("force-cap", None, None).to_dict() == {
+    assert mode_from_options("force-cap").to_dict() == {
         "name": "force-cap",
         "closing_speed_mm_s": 2.0,
     }
-    assert mode_from_options("force-inhibit", 3.0, None).to_dict() == {
+    assert mode_from_options(
+        "force-inhibit", inhibit_gain=3.0, closing_speed_mm_s=None
+    ).to_dict() == {
         "name": "force-inhibit",
         "inhibit_gain": 3.0,
     }
-    assert mode_from_options("original", None, None).to_dict() == {"name": "original"}
+    assert mode_from_options("original").to_dict() == {"name": "original"}

@@ -1,0 +1,178 @@
+"""The ``regrasp`` grasp mode's circuit: a light grip first, and a firmer one after each failure.
+
+Built on the force-cap sample-and-hold jaw command (``controllers.grasp_modes``), which
+closes at the closing speed until a jaw touches the object, steps back by the lead the
+graspable object is touched yet) and holds from the grasp-to-lift hand-over on. Attempt
+``a`` (1..K) hands over at the grip threshold ``T_a = first_grip + (a - 1) * grip_step`` on
+every jaw. An attempt fails when
+
+- the grip is lost while lifting, moving or placing (phases IV-VI): a jaw's force falls
+  below ``T_a / 2`` (``slip_done``), or
+- the jaws close past the object: phase III lasts longer than ``close_time_s`` without the
+  grip (``stall_done``: the command has reached full contraction, or the squeeze stopped,
+  without every jaw at T_a).
+
+Either event re-enters phase I (the jaw command opens, the grasper hovers above the object
+and reaches it again) and advances the attempt counter, a thermometer code of latches
+``retry_1 .. retry_{K-1}``; each latched retry raises every grip receptor's threshold by
+``grip_step`` and every loss receptor's by half of it. After the last attempt the watch
+neurons are silenced and a failure runs on as in the paper's network. docs/controller.md
+draws the circuit.
+"""
+
+from __future__ import annotations
+
+from controllers.encoding import FORCE_SPAN_N, GRIP_RAMP_N, JAW_MAX_MM
+from controllers.grasper_design import DT_S, MOTOR_TAU_S
+from controllers.mode_layers import extend, rebuild, replace_layers
+from controllers.network import Layer
+
+LEAD_S = 2.5
+"""How far (in seconds of closing) the jaw command runs ahead of the muscle while closing
+at a steady speed: the closure muscle's pressure lag (2 s inflation time constant) plus
+its rate limit. At the first touch the command steps back by closing speed * LEAD_S."""
+CAP_MARGIN_N = 3.0
+"""Attempt a caps every jaw at C_a = T_a + this (all but the last attempt)."""
+CAP_RAMP_N = 2.0
+"""``F{k}_over`` rises from 0 to 1 over this many newtons above the cap."""
+CAP_SPEED_MM_S = 3.0
+"""How fast a jaw fully over its cap (CAP_RAMP_N above it) opens the jaw command."""
+STALL_LEVEL = 0.96
+"""``stalled`` fires once ``close_timer`` (1 = close_time_s in phase III) passes this (plus
+half a timer step)."""
+_RAMP = 2e-4
+"""Switching width of ``stalled`` (timer units; the timer moves 1e-3..2e-2 per step)."""
+# Retry latches: on = self OR (event AND previous retry AND NOT move_to_object), with the
+# previous step's self and move_to_object; the event is slip_done + stall_done (exclusive).
+# Both designs keep a margin of 0.3 for inputs within 0.1 of 0 or 1.
+RETRY_FIRST = {"b": -7.5, "self": 60.0, "event": 12.5, "move": -12.5}
+RETRY_NEXT = {"b": -16.5, "self": 35.0, "event": 11.5, "prev": 11.5, "move": -11.5}
+# touched = close_grasper AND (touched(prev) OR F_contact); touch_edge = close_grasper AND
+# F_contact AND NOT touched(prev): one step at the first touch of each attempt.
+TOUCHED = {"b": -15.3, "self": 6.8, "close": 13.6, "contact": 6.8}
+TOUCH_EDGE = {"b": -6.7, "self": -5.8, "close": 5.8, "contact": 5.8}
+# Watch neurons: (phases) AND NOT retry_last, the Obj design (yields to the late input).
+_WATCH = {"b": -13.95, "early": 31.0, "late_g": 10.0, "late": -30.0}
+# Command AND detector literal (the transition layer's design).
+_AND = {"b": -34.85, "c": 23.375, "d": 25.5}
+_NOT_TOUCHED = {"b": -8.975, "c": 22.45, "d": -24.5}
+_OR_E, _OR_B = 15.5, -6.975
+_ENTER, _KILL = 22.0, -80.0
+_OFF = 10.0
+"""A current that holds a receptor silent (the caps during the last attempt)."""
+_JAW_TAU_S = MOTOR_TAU_S[3]
+_RE_ENTERED = ("close_grasper", "lift_object", "move_to_target", "reach_target")
+"""Phases silenced when a failed attempt re-enters phase I (move_to_object)."""
+
+
+def retry_names(max_attempts: int) -> list[str]:
+    return [f"retry_{j}" for j in range(1, max_attempts)]
+
+
+def regrasp_circuit(
+    layers: list[Layer],
+    grip_n: float,
+    first_grip_n: float,
+    grip_step_n: float,
+    max_attempts: int,
+    close_time_s: float,
+    closing_speed_mm_s: float,
+    squeeze_speed_mm_s: float,
+) -> list[Layer]:
+    """``layers`` (already with the force-cap jaw command) plus the regrasp neurons."""
+    by = {layer.name: layer for layer in layers}
+    retries = retry_names(max_attempts)
+    overs = ["F1_over", "F2_over", "F3_over"]
+    rb = extend(by["receptor"], ["F1_lost", "F2_lost", "F3_lost", *overs, "stalled"],
+                [*retries, "close_timer"])  # fmt: skip
+    grip_w = GRIP_RAMP_N / FORCE_SPAN_N
+    for k in (1, 2, 3):
+        grip, force = f"F{k}_grip", f"F{k}"
+        row, col = rb.neurons.index(grip), rb.inputs.index(force)
+        gain = float(rb.W[row, col])
+        rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
+        lost = f"F{k}_lost"
+        rb.current(lost, force, -1.0)
+        rb.neuron(lost, 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
+        over = f"F{k}_over"
+        rb.current(over, force, 1.0)
+        rb.neuron(
+            over, -(first_grip_n + CAP_MARGIN_N) / FORCE_SPAN_N, e_hi=CAP_RAMP_N / FORCE_SPAN_N
+        )
+        for retry in retries:
+            rb.current(grip, retry, -gain * grip_step_n / FORCE_SPAN_N)
+            rb.current(lost, retry, 0.5 * grip_step_n / FORCE_SPAN_N)
+            rb.current(over, retry, -grip_step_n / FORCE_SPAN_N)
+        rb.current(over, retries[-1], -_OFF)
+    rb.current("stalled", "close_timer", 1.0)
+    # Half a timer step above STALL_LEVEL: the timer (k steps of dt / close_time) never
+    # stops inside the ramp, so stalled is always 0 or 1 and stall_done never half fires.
+    level = STALL_LEVEL + 0.5 * DT_S / close_time_s
+    rb.neuron("stalled", -level + _RAMP / 2, e_hi=_RAMP)
+
+    db = extend(by["detector"], ["lost"], ["F1_lost", "F2_lost", "F3_lost"])
+    for k in (1, 2, 3):
+        db.synapse("lost", f"F{k}_lost", 1.0, _OR_E)
+    db.neuron("lost", _OR_B)
+
+    ib = extend(by["inter"], ["hold_watch", "close_watch", "touched", "touch_edge", "Jaw_rush"],
+                [*retries, "F_contact", "touched"])  # fmt: skip
+    for name, phases in (("hold_watch", _RE_ENTERED[1:]), ("close_watch", _RE_ENTERED[:1])):
+        for phase in phases:
+            ib.synapse(name, phase, 1.0, _WATCH["early"])
+        ib.synapse(name, retries[-1], _WATCH["late_g"], _WATCH["late"])
+        ib.neuron(name, _WATCH["b"])
+    for name, design in (("touched", TOUCHED), ("touch_edge", TOUCH_EDGE)):
+        ib.synapse(name, "touched", 1.0, design["self"])
+        ib.synapse(name, "close_grasper", 1.0, design["close"])
+        ib.synapse(name, "F_contact", 1.0, design["contact"])
+        ib.neuron(name, design["b"])
+    # Jaw_rush = close_grasper AND NOT touched (the previous step's), the _NEG_LIT design.
+    ib.synapse("Jaw_rush", "close_grasper", 1.0, _NOT_TOUCHED["c"])
+    ib.synapse("Jaw_rush", "touched", 1.0, _NOT_TOUCHED["d"])
+    ib.neuron("Jaw_rush", _NOT_TOUCHED["b"])
+
+    tb = extend(by["transition"], ["slip_done", "stall_done"],
+                ["hold_watch", "close_watch", "lost", "stalled"])  # fmt: skip
+    for name, watch, det in (("slip_done", "hold_watch", "lost"),
+                             ("stall_done", "close_watch", "stalled")):  # fmt: skip
+        tb.synapse(name, watch, 1.0, _AND["c"])
+        tb.synapse(name, det, 1.0, _AND["d"])
+        tb.neuron(name, _AND["b"])
+
+    cb = extend(by["command"], retries, ["slip_done", "stall_done", *retries])
+    for event in ("slip_done", "stall_done"):
+        cb.synapse("move_to_object", event, 1.0, _ENTER)
+    for phase in _RE_ENTERED:
+        cb.synapse(phase, "move_to_object", 1.0, _KILL)
+    for j, retry in enumerate(retries):
+        design = RETRY_FIRST if j == 0 else RETRY_NEXT
+        cb.synapse(retry, retry, 1.0, design["self"])
+        for event in ("slip_done", "stall_done"):
+            cb.synapse(retry, event, 1.0, design["event"])
+        if j > 0:
+            cb.synapse(retry, retries[j - 1], 1.0, design["prev"])
+        cb.synapse(retry, "move_to_object", 1.0, design["move"])
+        cb.neuron(retry, design["b"])
+
+    mb = extend(by["motor"], ["close_timer"],
+                ["Jaw_rush", "touch_edge", "close_grasper", "close_timer", *overs])  # fmt: skip
+    lag = _JAW_TAU_S + DT_S
+    # Jaw_track (force-cap) ramps at the squeeze speed; Jaw_rush adds the rest of the
+    # closing speed until the first touch, which steps the command back by the lead.
+    row, col = mb.neurons.index("Jaw_c"), mb.inputs.index("Jaw_track")
+    mb.W[row, col] = squeeze_speed_mm_s / JAW_MAX_MM * lag
+    mb.current("Jaw_c", "Jaw_rush", (closing_speed_mm_s - squeeze_speed_mm_s) / JAW_MAX_MM * lag)
+    pull_back = closing_speed_mm_s * LEAD_S
+    mb.current("Jaw_c", "touch_edge", -pull_back / JAW_MAX_MM * lag / DT_S)
+    for over in overs:
+        mb.current("Jaw_c", over, -CAP_SPEED_MM_S / JAW_MAX_MM * lag)
+    # close_timer: the sample-and-hold of Jaw_c counting phase III time, 1 at close_time_s.
+    mb.current("close_timer", "close_grasper", lag / close_time_s)
+    mb.current("close_timer", "close_timer", 1.0)
+    mb.synapse("close_timer", "jaw_off", lag / _JAW_TAU_S, 0.0)
+    mb.neuron("close_timer", 0.0, tau=_JAW_TAU_S)
+    return replace_layers(
+        layers,
+        *(rebuild(b, by[b.name]) for b in (rb, db, ib, tb, cb, mb)),
+    )

@@ -1,0 +1,195 @@
+"""The ``regrasp`` circuit checked neuron by neuron against its plain-number statement.
+
+Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
+T_a = first + (a - 1) step on every jaw, counts a jaw below T_a / 2 as lost and opens the
+command while a jaw is above T_a + 3 N (but in the last attempt); phase III closes at the
+closing speed until the first touch, steps back by the lead, then squeezes slowly; a loss
+in IV-VI or phase III beyond close_time_s re-enters phase I and latches one more retry.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from controllers import GrasperController, ParameterError
+from controllers.grasp_modes import GraspMode
+from controllers.grasper_design import COMMANDS, PHASES
+from controllers.scripted import run_pick_and_place
+from tests.controllers.mode_circuits import encoded_forces, evaluate, mode_layers
+
+MODE = GraspMode("regrasp", max_attempts=4, first_grip_n=3.0, grip_step_n=4.0,
+                 close_time_s=20.0, closing_speed_mm_s=1.5, squeeze_speed_mm_s=0.3)  # fmt: skip
+LAYERS = mode_layers(MODE)
+RETRIES = ["retry_1", "retry_2", "retry_3"]
+EDGE = (0.0, 0.1, 0.9, 1.0)
+"""Logic inputs within 0.1 of off or on."""
+
+
+def _retries(count: int) -> dict[str, float]:
+    return {name: float(j < count) for j, name in enumerate(RETRIES)}
+
+
+@pytest.mark.parametrize("count", [0, 1, 2, 3])
+def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
+    grip, lost = 3.0 + 4.0 * count, (3.0 + 4.0 * count) / 2
+    for f in np.linspace(0.0, 20.0, 801):
+        forces = (f, f + 0.05, max(f - 0.05, 0.0))
+        rec = evaluate(LAYERS["receptor"], encoded_forces(forces) | _retries(count))
+        for k, fk in enumerate(forces, start=1):
+            if fk >= grip + 0.1:
+                assert rec[f"F{k}_grip"] > 1 - 1e-9, (count, fk)
+            if fk <= grip - 0.1:
+                assert rec[f"F{k}_grip"] < 1e-9, (count, fk)
+            if fk <= lost - 0.1:
+                assert rec[f"F{k}_lost"] > 1 - 1e-9, (count, fk)
+            if fk >= lost + 0.1:
+                assert rec[f"F{k}_lost"] < 1e-9, (count, fk)
+        det = evaluate(LAYERS["detector"], rec)
+        assert det["lost"] == float(any(rec[f"F{k}_lost"] == 1.0 for k in (1, 2, 3))) or any(
+            0.0 < rec[f"F{k}_lost"] < 1.0 for k in (1, 2, 3)
+        )
+
+
+def test_timer_receptor() -> None:
+    for y in np.linspace(0.0, 1.0, 1001):
+        rec = evaluate(LAYERS["receptor"], {"close_timer": y})
+        if y >= 0.97:
+            assert rec["stalled"] == 1.0
+        if y <= 0.95:
+            assert rec["stalled"] == 0.0
+
+
+def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt() -> None:
+    for count in (0, 1, 2, 3):
+        cap = 3.0 + 4.0 * count + 3.0
+        for f in np.linspace(0.0, 25.0, 501):
+            rec = evaluate(LAYERS["receptor"], encoded_forces((f, 0.0, 0.0)) | _retries(count))
+            expected = 0.0 if count == 3 else float(np.clip((f - cap) / 2.0, 0.0, 1.0))
+            assert rec["F1_over"] == pytest.approx(expected, abs=1e-9), (count, f)
+
+
+def test_touch_latch_and_its_first_step() -> None:
+    """touched = close_grasper AND (touched OR F_contact); touch_edge = close_grasper AND
+    F_contact AND NOT touched; Jaw_rush = close_grasper AND NOT touched (touched: previous
+    step's)."""
+    inter = LAYERS["inter"]
+    for touched, close, contact in itertools.product(EDGE, repeat=3):
+        out = evaluate(inter, {"touched": touched, "close_grasper": close, "F_contact": contact})
+        t, c, x = touched > 0.5, close > 0.5, contact > 0.5
+        assert out["touched"] == float(c and (t or x)), (touched, close, contact)
+        assert out["touch_edge"] == float(c and x and not t), (touched, close, contact)
+        assert out["Jaw_rush"] == float(c and not t), (touched, close, contact)
+
+
+def test_watch_rush_and_failure_events_are_their_logic() -> None:
+    inter, trans = LAYERS["inter"], LAYERS["transition"]
+    for phase in PHASES:
+        for last in (0.0, 0.005, 0.4, 0.9, 1.0):  # the Obj design: yields from 0.4 on
+            out = evaluate(inter, {phase: 1.0, "retry_3": last})
+            holding = phase in ("lift_object", "move_to_target", "reach_target")
+            assert out["hold_watch"] == float(holding and last < 0.1), (phase, last)
+            closing = phase == "close_grasper"
+            assert out["close_watch"] == float(closing and last < 0.1), (phase, last)
+    for watch, det in itertools.product(EDGE, EDGE):
+        out = evaluate(trans, {"hold_watch": watch, "lost": det,
+                               "close_watch": watch, "stalled": det})  # fmt: skip
+        expected = float(watch > 0.5 and det > 0.5)
+        assert out["slip_done"] == expected and out["stall_done"] == expected
+
+
+def test_a_failure_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
+    command = LAYERS["command"]
+    for event in ("slip_done", "stall_done"):
+        for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
+            entered = evaluate(command, {phase: 1.0, event: 1.0})
+            assert entered["move_to_object"] == 1.0 and entered[phase] == 1.0
+            after = evaluate(command, {phase: 1.0, "move_to_object": 1.0, event: 1.0})
+            assert after[phase] == 0.0 and after["move_to_object"] == 1.0
+    for k, cmd in enumerate(COMMANDS):  # without an event every phase keeps itself
+        out = evaluate(command, {cmd: 1.0})
+        assert [out[c] for c in COMMANDS] == [float(j == k) for j in range(len(COMMANDS))]
+
+
+def test_retry_latches_count_each_failure_once() -> None:
+    """retry_j = previous retry_j OR (event AND retry_{j-1} AND NOT move_to_object(prev))."""
+    command = LAYERS["command"]
+    for values in itertools.product(EDGE, repeat=6):
+        slip, r1, r2, r3, move, stall = values
+        inputs = {"slip_done": slip, "stall_done": 0.0 if slip > 0 else stall,
+                  "retry_1": r1, "retry_2": r2, "retry_3": r3, "move_to_object": move}  # fmt: skip
+        out = evaluate(command, inputs)
+        event = slip > 0.5 or inputs["stall_done"] > 0.5
+        fresh = event and move < 0.5
+        prev = [True, r1 > 0.5, r2 > 0.5]
+        for j, name in enumerate(RETRIES):
+            expected = inputs[name] > 0.5 or (fresh and prev[j])
+            assert out[name] == float(expected), (inputs, name)
+
+
+def test_timer_counts_phase_three_holds_and_resets() -> None:
+    motor = LAYERS["motor"]
+    row = motor.neurons.index("close_timer")
+    u = np.zeros(motor.n)
+    for step in range(1, 101):
+        y = min(max(u[row], 0.0), 1.0)
+        u = evaluate(motor, {"close_grasper": 1.0, "close_timer": y, "jaw_off": 0.0}, u)["_u"]
+        if step <= 200:
+            assert u[row] == pytest.approx(step * 0.1 / 20.0, abs=1e-12)
+    held = u[row]
+    u = evaluate(motor, {"close_timer": held}, u)["_u"]
+    assert u[row] == pytest.approx(held, abs=1e-15)
+    u = evaluate(motor, {"close_timer": held, "jaw_off": 1.0}, u)["_u"]
+    assert u[row] == pytest.approx(0.75 * held, abs=1e-12)
+
+
+def test_jaw_command_closes_steps_back_at_the_touch_then_squeezes_slowly() -> None:
+    """Closing speed v until the touch, one step back of v * 2.5 s at it, squeeze speed after."""
+    motor = LAYERS["motor"]
+    row = motor.neurons.index("Jaw_c")
+    u = np.zeros(motor.n)
+    u[row] = 0.5
+    steps = {
+        "rush": ({"Jaw_track": 1.0, "Jaw_rush": 1.0}, 0.1 * 1.5),
+        "touch": ({"Jaw_track": 1.0, "Jaw_rush": 1.0, "touch_edge": 1.0}, 0.1 * 1.5 - 1.5 * 2.5),
+        "squeeze": ({"Jaw_track": 1.0}, 0.1 * 0.3),
+        "hold": ({}, 0.0),
+    }
+    for inputs, change_mm in steps.values():
+        before = u[row]
+        u = evaluate(motor, {**inputs, "Jaw_c": before}, u)["_u"]
+        assert (u[row] - before) * 19.0 == pytest.approx(change_mm, abs=1e-12)
+
+
+def test_scripted_cube_finishes_and_the_attempts_are_the_latched_retries() -> None:
+    ctl = GrasperController.load(grasp_mode=MODE)
+    trace = run_pick_and_place(ctl, (-0.1, -0.1, -0.285), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
+    assert trace.phases[-1] == 9
+    latched = [1 + sum(a[r] > 0.5 for r in RETRIES) for a in trace.activities]
+    assert latched == sorted(latched) and ctl.attempts == latched[-1]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"max_attempts": 1}, "max_attempts must lie in [2, 6]"),
+        ({"max_attempts": 2.5}, "max_attempts must be a whole number"),
+        ({"first_grip_n": 0.0}, "first_grip_n must lie in [1.0, 15.0] N"),
+        ({"grip_step_n": 20.0}, "grip_step_n must lie in [0.5, 10.0] N"),
+        ({"close_time_s": float("inf")}, "close_time_s must lie in [5.0, 100.0] s"),
+        ({"squeeze_speed_mm_s": 0.0}, "squeeze_speed_mm_s must lie in [0.05, 5.0] mm/s"),
+    ],
+)
+def test_bad_regrasp_parameters_are_refused(kwargs: dict, message: str) -> None:
+    with pytest.raises(ParameterError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        GraspMode("regrasp", **kwargs)
+
+
+def test_regrasp_records_its_parameters_and_thresholds() -> None:
+    assert MODE.to_dict() == {"name": "regrasp", "closing_speed_mm_s": 1.5,
+                              "squeeze_speed_mm_s": 0.3, "max_attempts": 4, "first_grip_n": 3.0,
+                              "grip_step_n": 4.0, "close_time_s": 20.0}  # fmt: skip
+    assert MODE.grip_thresholds_n(15.0) == [3.0, 7.0, 11.0, 15.0]
+    assert GraspMode().grip_thresholds_n(15.0) == [15.0]
