@@ -174,3 +174,49 @@ def reference_step(
     pos = POSITION_ORIGIN + POSITION_SPAN_M * act
     phase = phase_of(np.stack([cmd[c] for c in COMMANDS], axis=-1))
     return cmd, phase, np.concatenate([pos, motor["Jaw_c"][..., None] * JAW_MAX_MM], axis=-1)
+
+
+# --- Grasp-mode circuits (controllers.grasp_modes, controllers.regrasp) -------------------
+
+
+def _flag(condition: NDArray[np.bool_]) -> FloatArray:
+    return condition.astype(np.float64)
+
+
+def regrasp_targets(
+    cols: Columns, th: Thresholds, first_n: float, step_n: float, cap_margin_n: float
+) -> Columns:
+    """Desired activities of the ``regrasp`` neurons that are logic or thresholds, from
+    their inputs by name (forces in newtons, every other input an activity; previous-step
+    values under the neuron's own name: ``touched``, ``retry_j``, ``move_to_object``).
+
+    ``retry_1 .. retry_{K-1}`` must all be given; the last one is the exhaustion latch.
+    """
+    retries = sorted((n for n in cols if n.startswith("retry_")), key=lambda n: int(n[6:]))
+    done = sum(_flag(cols[r] > 0.5) for r in retries)
+    grip = first_n + step_n * done
+    last = cols[retries[-1]] > 0.5
+    on = {name: cols[name] > 0.5 for name in cols}
+    out: Columns = {}
+    for k in (1, 2, 3):
+        force = cols[f"F{k}"]
+        out[f"F{k}_grip"] = _flag(force > grip)
+        out[f"F{k}_lost"] = _flag(force < grip / 2)
+        over = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
+        out[f"F{k}_over"] = np.where(last, 0.0, over)
+    out["lost"] = np.max(np.stack([out[f"F{k}_lost"] for k in (1, 2, 3)]), axis=0)
+    holding = on["lift_object"] | on["move_to_target"] | on["reach_target"]
+    out["hold_watch"] = _flag(holding & ~last)
+    out["close_watch"] = _flag(on["close_grasper"] & ~last)
+    out["touched"] = _flag(on["close_grasper"] & (on["touched"] | on["F_contact"]))
+    out["touch_edge"] = _flag(on["close_grasper"] & on["F_contact"] & ~on["touched"])
+    out["Jaw_rush"] = _flag(on["close_grasper"] & ~on["touched"])
+    out["slip_done"] = _flag(on["hold_watch"] & on["lost"])
+    out["stall_done"] = _flag(on["close_watch"] & on["stalled"])
+    event = on["slip_done"] | on["stall_done"]
+    fresh = event & ~on["move_to_object"]
+    below = np.ones_like(done, dtype=bool)
+    for r in retries:
+        out[r] = _flag(on[r] | (fresh & below))
+        below = on[r]
+    return out

@@ -15,8 +15,11 @@ import numpy as np
 import pytest
 
 from controllers import GrasperController, ParameterError
+from controllers.encoding import Thresholds
 from controllers.grasp_modes import GraspMode
 from controllers.grasper_design import COMMANDS, PHASES
+from controllers.layer_targets import regrasp_targets
+from controllers.regrasp import CAP_MARGIN_N
 from controllers.scripted import run_pick_and_place
 from tests.controllers.mode_circuits import encoded_forces, evaluate, mode_layers
 
@@ -165,7 +168,8 @@ def test_jaw_command_closes_steps_back_at_the_touch_then_squeezes_slowly() -> No
 
 def test_scripted_cube_finishes_and_the_attempts_are_the_latched_retries() -> None:
     ctl = GrasperController.load(grasp_mode=MODE)
-    trace = run_pick_and_place(ctl, (-0.1, -0.1, -0.285), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
+    trace = run_pick_and_place(ctl, (-0.1, -0.1, -0.285), (0.0, 0.0, -0.315),
+                               (0.15, 0.15, -0.335), keep_activities=True)  # fmt: skip
     assert trace.phases[-1] == 9
     latched = [1 + sum(a[r] > 0.5 for r in RETRIES) for a in trace.activities]
     assert latched == sorted(latched) and ctl.attempts == latched[-1]
@@ -193,3 +197,34 @@ def test_regrasp_records_its_parameters_and_thresholds() -> None:
                               "grip_step_n": 4.0, "close_time_s": 20.0}  # fmt: skip
     assert MODE.grip_thresholds_n(15.0) == [3.0, 7.0, 11.0, 15.0]
     assert GraspMode().grip_thresholds_n(15.0) == [15.0]
+
+
+def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
+    """``controllers.layer_targets.regrasp_targets`` (what ``grasper train`` fits) and the
+    derived circuit agree on random situations (forces kept off the switching ramps)."""
+    rng = np.random.default_rng(3)
+    logic = ["close_grasper", "lift_object", "move_to_target", "reach_target", "touched",
+             "F_contact", "hold_watch", "close_watch", "lost", "stalled", "move_to_object",
+             "slip_done", "stall_done"]  # fmt: skip
+    checked = 0
+    for _ in range(600):
+        cols = {n: float(rng.random() < 0.5) for n in logic}
+        cols["stall_done"] *= 1.0 - cols["slip_done"]
+        count = int(rng.integers(0, 4))
+        cols |= _retries(count)
+        grip = 3.0 + 4.0 * count
+        forces = rng.uniform(0.0, 25.0, 3)
+        if np.any(np.abs(np.subtract.outer(forces, [grip, grip / 2])) < 0.15):
+            continue
+        cols |= {f"F{k}": float(forces[k - 1]) for k in (1, 2, 3)}
+        targets = regrasp_targets(
+            {k: np.array(v) for k, v in cols.items()}, Thresholds(), 3.0, 4.0, CAP_MARGIN_N
+        )
+        values = cols | encoded_forces(tuple(forces))
+        receptors = evaluate(LAYERS["receptor"], values)
+        for layer in ("receptor", "detector", "inter", "transition", "command"):
+            out = evaluate(LAYERS[layer], values | receptors if layer == "detector" else values)
+            for name in set(targets) & set(LAYERS[layer].neurons):
+                assert out[name] == pytest.approx(float(targets[name]), abs=1e-9), (name, cols)
+                checked += 1
+    assert checked > 6000

@@ -34,12 +34,36 @@ def test_a_crushed_object_fails_the_trial(sim_server: ServerProcess) -> None:
         assert trial["reason"].startswith("crushed in phase III (close_grasper)")
         assert trial["config"]["task"]["object"]["crush_force_n"] == 20.0
         assert trial["config"]["grasp_mode"] == {"name": "original"}
+        summary = c.get(f"/trials/{trial['id']}").json()["summary"]
+        assert summary["crushed"] is True and summary["attempts"] == 1
+        assert summary["deformation_mm"] == 0.0
+
+
+def test_regrasp_is_recorded_with_its_parameters_and_counts_attempts(
+    sim_server: ServerProcess,
+) -> None:
+    with sim_server.client() as c:
+        body = {"realtime": False, "grasp_mode": "regrasp", "options": {"max_attempts": 2}}
+        created = c.post("/trials", json=body)
+        assert created.status_code == 201, created.text
+        header, _, end = follow(sim_server, created.json()["id"])
+        assert {"retry_1", "slip_done", "stall_done", "touched"} <= set(header["neuron_names"])
+        trial = end["trial"]
+        assert trial["config"]["grasp_mode"] == {
+            "name": "regrasp", "closing_speed_mm_s": 2.0, "squeeze_speed_mm_s": 0.5,
+            "max_attempts": 2, "first_grip_n": 3.0, "grip_step_n": 6.0, "close_time_s": 20.0,
+        }  # fmt: skip
+        summary = c.get(f"/trials/{trial['id']}").json()["summary"]
+        assert summary["attempts"] in (1, 2) and summary["crushed"] is False
 
 
 BAD = [
     ({"grasp_mode": "squeeze"}, "grasp_mode", "force-cap"),
     ({"options": {"inhibit_gain": 9}}, "options.inhibit_gain", "4"),
     ({"options": {"closing_speed_mm_s": 0}}, "options.closing_speed_mm_s", "0.5"),
+    ({"options": {"max_attempts": 7}}, "options.max_attempts", "6"),
+    ({"options": {"max_attempts": 2.5}}, "options.max_attempts", "integer"),
+    ({"options": {"first_grip_n": 0.5}}, "options.first_grip_n", "1"),
     ({"object": {**FRAGILE_CUBE, "crush_force_n": -1}}, "object.crush_force_n", "0"),
     ({"object": {**FRAGILE_CUBE, "yield_force_n": "soft"}}, "object.yield_force_n", "number"),
 ]

@@ -16,10 +16,15 @@ from experiments.sweep import run_sweep
 from sim.episode import EpisodeResult, run_episode
 from sim.objects import PRESETS
 from sim.rig import SimRig
+from sim.sweep import FRAGILE_CRUSH_N, holdable_mass_kg, random_task
 from sim.task import TaskSpec
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
+FRAGILE_SEED = 1878776328
+"""A 565 g sphere, crush force 19.4 N, of ``--sweep --fragile --seed 0``."""
+RETRIED_SEED = 336614359
+"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)."""
 
 
 async def _run(task: TaskSpec, mode: GraspMode) -> EpisodeResult:
@@ -41,12 +46,39 @@ def _grasper(*args: str) -> subprocess.CompletedProcess[str]:
 async def test_each_mode_picks_and_places_the_paper_cube(name: str) -> None:
     result = await _run(TaskSpec(), GraspMode(name))
     assert result.success, result.reason
-    assert [p.phase for p in result.phases] == list(range(1, 10))
+    phases = [p.phase for p in result.phases]
+    assert phases == list(range(1, 10)) or (name == "regrasp" and phases[-7:] == list(range(3, 10)))
     grip = next(s for s in result.steps if s.phase == 4)
-    assert min(grip.jaw_forces) > 15.0
+    attempt = sum(grip.activities.get(r, 0) > 0.5 for r in ("retry_1", "retry_2"))
+    assert min(grip.jaw_forces) > GraspMode(name).grip_thresholds_n(15.0)[attempt]
     names = set(result.steps[0].activities)
-    added = {"force-inhibit": {"F_squeeze", "squeeze_brake"}, "force-cap": {"Jaw_track"}}
+    added = {"force-inhibit": {"F_squeeze", "squeeze_brake"}, "force-cap": {"Jaw_track"},
+             "regrasp": {"retry_1", "retry_2", "slip_done", "stall_done", "touched"}}  # fmt: skip
     assert added.get(name, set()) <= names
+    assert result.attempts == 1 + sum(result.steps[-1].activities.get(r, 0) > 0.5
+                                      for r in ("retry_1", "retry_2"))  # fmt: skip
+
+
+async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
+    task = random_task(FRAGILE_SEED, harm=(FRAGILE_CRUSH_N, None))
+    crush = task.object.crush_force_n
+    assert crush is not None and task.object.mass_kg <= holdable_mass_kg(
+        crush, task.object.friction
+    )
+    original = await _run(task, GraspMode())
+    assert original.crushed and not original.success
+    regrasp = await _run(task, GraspMode("regrasp"))
+    assert regrasp.success, regrasp.reason
+    assert regrasp.max_jaw_force_n < crush and regrasp.attempts == 1
+
+
+async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> None:
+    task = random_task(RETRIED_SEED)
+    result = await _run(task, GraspMode("regrasp"))
+    assert result.success, result.reason
+    assert result.attempts >= 2
+    phases = [p.phase for p in result.phases]
+    assert phases.count(1) == result.attempts  # each attempt starts again from phase I
 
 
 async def test_force_cap_holds_the_jaw_command_from_the_hand_over_to_release() -> None:
@@ -79,6 +111,9 @@ def test_cli_reports_a_crush_and_refuses_bad_modes() -> None:
         (("--grasp-mode", "squeeze"), "unknown grasp mode 'squeeze'"),
         (("--grasp-mode", "force-inhibit", "--inhibit-gain", "9"), "inhibit_gain must lie in"),
         (("--grasp-mode", "force-cap", "--closing-speed", "0"), "closing_speed_mm_s must lie"),
+        (("--grasp-mode", "regrasp", "--max-attempts", "9"), "max_attempts must lie in [2, 6]"),
+        (("--grasp-mode", "regrasp", "--first-grip", "0.5"), "first_grip_n must lie in"),
+        (("--fragile",), "--fragile applies to --sweep N"),
         (("--crush-force", "-3"), "crush_force_n must lie in"),
         (("--sweep", "2", "--yield-force", "0"), "yield_force_n must lie in"),
     ):
