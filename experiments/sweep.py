@@ -50,7 +50,7 @@ class SweepResult:
             "deformation_mean_mm": round(
                 sum(e.get("deformation_mm") or 0.0 for e in self.episodes) / n, 4
             ),
-            "attempts_mean": round(sum(e.get("attempts", 1) for e in self.episodes) / n, 3),
+            "attempts_mean": round(sum(e.get("grasp_attempts", 1) for e in self.episodes) / n, 3),
             "failure_seeds": by_cause,
             "failures": dict(self.failures.most_common()),
             "wall_time_s": round(self.wall_time_s, 2),

@@ -191,8 +191,8 @@ def run_seed_episode(
 
     The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
     ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
-    peak_forces_n, crushed, deformation_mm, attempts, final_object_position, calibration`` (the
-    sim's profile ids).
+    peak_forces_n, crushed, deformation_mm, grasp_attempts`` (the controller's, not the
+    engine's ``attempts``) ``, final_object_position, calibration`` (the sim's profile ids).
     """
     import asyncio
 
@@ -232,7 +232,7 @@ def run_seed_episode(
             "peak_forces_n": [round(p, 4) for p in peaks.peaks],
             "crushed": summary["crushed"],
             "deformation_mm": summary["deformation_mm"],
-            "attempts": summary["attempts"],
+            "grasp_attempts": summary["attempts"],
             "final_object_position": summary["final_object_position"],
             "calibration": calibration,
         }
