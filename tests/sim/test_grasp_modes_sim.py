@@ -158,3 +158,11 @@ def test_compare_modes_runs_every_mode_on_the_same_tasks_and_plots(tmp_path: Pat
     assert plot.stat().st_size > 10_000 and plot.read_bytes()[:4] == b"\x89PNG"
     alone = _grasper("sim", "--compare-modes")
     assert alone.returncode == 2 and "--compare-modes needs --sweep" in alone.stderr
+
+
+def test_a_regrasp_sweep_reports_the_grasp_attempts() -> None:
+    result = run_sweep(2, seed=0, workers=1, grasp_mode=GraspMode("regrasp"))
+    assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, RETRIED_SEED]
+    attempts = [e["grasp_attempts"] for e in result.episodes]
+    assert attempts[0] == 1 and attempts[1] >= 2
+    assert result.summary()["attempts_mean"] == sum(attempts) / 2
