@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from controllers.grasp_modes import GRASP_MODES
+
 if TYPE_CHECKING:
     from experiments import ExperimentStore, Progress
 
@@ -34,6 +36,12 @@ AddressOption = Annotated[
         "--address", help="Ray cluster head HOST:PORT [default: RAY_ADDRESS, or a local instance]"
     ),
 ]
+
+
+def _mode_options(name: str, inhibit_gain: float | None, closing_speed: float | None) -> Any:
+    """``--grasp-mode`` with the parameters given (the others keep the mode's defaults)."""
+    given = {"inhibit_gain": inhibit_gain, "closing_speed_mm_s": closing_speed}
+    return {"name": name, **{k: v for k, v in given.items() if v is not None}}
 
 
 def _fail(message: str, code: int = 2) -> None:
@@ -61,10 +69,30 @@ def _print(summary: dict[str, Any]) -> None:
         f" {config['episodes']} episodes, success {rate_text}  (seed {config['seed']},"
         f" {summary['engine']} x {summary['workers']}, retried {summary['retried']})"
     )
+    typer.echo(f"  {_settings(config)}")
+    if summary["crushed"]:
+        typer.echo(f"  {summary['crushed']} episodes crushed their object")
     if summary["reason"]:
         typer.echo(f"  {summary['reason']}")
     for cause, count in summary["failures"].items():
         typer.echo(f"  {count} x {cause}")
+
+
+def _settings(config: dict[str, Any]) -> str:
+    """Grasp mode, force sensing, controller and harm of a stored configuration, one line."""
+    mode = config["grasp_mode"]
+    params = "".join(f" {k} {v:g}" for k, v in mode.items() if k != "name")
+    controller = config["controller"]
+    text = (
+        f"mode {mode['name']}{params}, {config['force_sensing']} sensing, controller"
+        f" {controller['name']} ({(controller['sha256'] or '?')[:12]})"
+    )
+    if config["crush_force_n"] is not None:
+        lo, hi = config["crush_force_n"]
+        text += f", crush force {lo:g}-{hi:g} N"
+    if config["yield_force_n"] is not None:
+        text += f", yield force {config['yield_force_n']:g} N"
+    return text
 
 
 def _execute(store: ExperimentStore, experiment_id: int, engine: Any, as_json: bool) -> None:
@@ -129,6 +157,29 @@ def run(
         bool, typer.Option("--no-pneumatics", help="the paper's instantaneous muscle")
     ] = False,
     max_time: Annotated[float, typer.Option("--max-time", help="episode limit, s")] = 120.0,
+    grasp_mode: Annotated[
+        str, typer.Option("--grasp-mode", help=f"one of {', '.join(GRASP_MODES)}")
+    ] = "original",
+    inhibit_gain: Annotated[
+        float | None, typer.Option("--inhibit-gain", help="force-inhibit: brake gain [2]")
+    ] = None,
+    closing_speed: Annotated[
+        float | None, typer.Option("--closing-speed", help="force-cap: jaw closing, mm/s [2]")
+    ] = None,
+    force_sensing: Annotated[
+        str,
+        typer.Option("--force-sensing", help="jaw force the controller reads: contact or proxy"),
+    ] = "contact",
+    controller: Annotated[
+        str, typer.Option("--controller", help="controller version name or .npz file")
+    ] = "grasper",
+    crush_force: Annotated[
+        Span | None,
+        typer.Option("--crush-force", help="LOW HIGH N: fragile objects, drawn per episode"),
+    ] = None,
+    yield_force: Annotated[
+        float | None, typer.Option("--yield-force", help="N: objects dent above it (4 N/mm)")
+    ] = None,
     as_json: JsonOption = False,
     db: DbOption = DEFAULT_DB,
 ) -> None:
@@ -155,6 +206,11 @@ def run(
                 "ranges": {k: v for k, v in given.items() if v is not None},
                 "pneumatics": not no_pneumatics,
                 "max_time_s": max_time,
+                "grasp_mode": _mode_options(grasp_mode, inhibit_gain, closing_speed),
+                "force_sensing": force_sensing,
+                "controller": controller,
+                "crush_force_n": None if crush_force is None else list(crush_force),
+                "yield_force_n": yield_force,
             }
         )
         chosen = make_engine(engine, workers, address)
@@ -164,7 +220,10 @@ def run(
     except EngineUnavailable as exc:
         _fail(str(exc), code=1)
     store = _store(db)
-    experiment_id = create_experiment(store, config, chosen)
+    try:
+        experiment_id = create_experiment(store, config, chosen)
+    except InvalidExperiment as exc:
+        _fail(str(exc))
     _execute(store, experiment_id, chosen, as_json)
 
 
@@ -195,11 +254,16 @@ def resume(
 @app.command("list")
 def list_experiments(
     limit: Annotated[int, typer.Option("--limit", min=1, max=10000)] = 50,
+    grasp_mode: Annotated[
+        str | None, typer.Option("--grasp-mode", help="only experiments in this mode")
+    ] = None,
     as_json: JsonOption = False,
     db: DbOption = DEFAULT_DB,
 ) -> None:
     """Experiments, newest first."""
-    rows, total = _store(db).list_experiments(limit=limit)
+    if grasp_mode is not None and grasp_mode not in GRASP_MODES:
+        _fail(f"--grasp-mode must be one of {', '.join(GRASP_MODES)}, got {grasp_mode!r}")
+    rows, total = _store(db).list_experiments(limit=limit, grasp_mode=grasp_mode)
     if as_json:
         typer.echo(json.dumps({"items": [r.to_dict() for r in rows], "total": total}))
         return
@@ -207,7 +271,8 @@ def list_experiments(
         rate = "-" if r.done == 0 else f"{100 * r.successes / r.done:.0f} %"
         typer.echo(
             f"{r.id:>5}  {r.status:<11} {r.done:>6}/{r.config.episodes:<6} success {rate:>5}"
-            f"  seed {r.config.seed}  {r.engine} x {r.workers}  {r.created_at}"
+            f"  seed {r.config.seed}  {r.config.grasp.mode.name}  {r.engine} x {r.workers}"
+            f"  {r.created_at}"
         )
     typer.echo(f"{len(rows)} of {total} experiments")
 

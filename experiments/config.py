@@ -6,8 +6,12 @@ against what the simulated rig accepts, so that every task the sweep draws valid
 masses in (0, 5] kg, friction in [0, 2], the lowest target inside the gantry's reach and
 the highest start (platform + pedestal + half the tallest object + hover + 1 cm) below
 z = 0.
-``provenance()`` is what is stored beside the configuration: the controller weights'
-sha256, the calibration profiles the simulation uses, and the software version.
+The grasp settings (``experiments.grasp_settings``) are part of the configuration: the
+grasp mode and its parameters, the force sensing, the controller version with its weights'
+sha256 (fixed when the experiment is created, checked on resume and by every worker) and
+the harm settings (a crush force range drawn per episode, a yield force).
+``provenance()`` is what is stored beside it: the calibration profiles the simulation
+uses and the software version.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from typing import Any
 from devices.calibration import JawCalibration, MuscleCalibration
 from devices.rig import DEFAULT_WORKSPACE
 from experiments.errors import InvalidExperiment
+from experiments.grasp_settings import GRASP_FIELDS, GraspSettings
 from sim.geometry import DEFAULT_RANGE, HOVER_HEIGHT_M
 from sim.sweep import DEFAULT_RANGES, START_RISE_M, SweepRanges, episode_seeds
 
@@ -29,7 +34,7 @@ MAX_MASS_KG = 5.0
 MAX_FRICTION = 2.0
 MAX_EPISODE_TIME_S = 3600.0
 SHAPE_NAMES = ("box", "cylinder", "sphere")
-KNOWN_FIELDS = {"episodes", "seed", "ranges", "pneumatics", "max_time_s"}
+KNOWN_FIELDS = {"episodes", "seed", "ranges", "pneumatics", "max_time_s", *GRASP_FIELDS}
 
 
 def _span(
@@ -111,6 +116,7 @@ class ExperimentConfig:
     ranges: SweepRanges = field(default=DEFAULT_RANGES)
     pneumatics: bool = True
     max_time_s: float = 120.0
+    grasp: GraspSettings = field(default_factory=GraspSettings)
 
     @classmethod
     def from_dict(cls, data: Any) -> ExperimentConfig:
@@ -136,6 +142,7 @@ class ExperimentConfig:
             ranges=_ranges(data.get("ranges", {})),
             pneumatics=pneumatics,
             max_time_s=float(max_time),
+            grasp=GraspSettings.from_dict(data),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,6 +152,7 @@ class ExperimentConfig:
             "ranges": self.ranges.to_dict(),
             "pneumatics": self.pneumatics,
             "max_time_s": self.max_time_s,
+            **self.grasp.to_dict(),
         }
 
     def seeds(self) -> list[int]:
@@ -159,12 +167,10 @@ def software_version() -> str:
         return "unknown"
 
 
-def provenance() -> dict[str, Any]:
-    """Controller weights, calibration profiles and software version of this installation."""
-    from controllers.weights_io import DEFAULT_WEIGHTS, sha256_of
-
+def provenance(config: ExperimentConfig) -> dict[str, Any]:
+    """Controller version, calibration profiles and software version of an experiment."""
     return {
-        "controller": {"weights": DEFAULT_WEIGHTS.name, "sha256": sha256_of(DEFAULT_WEIGHTS)},
+        "controller": config.grasp.controller_dict(),
         "calibration": {
             "jaw": JawCalibration().profile_id,
             "muscle": MuscleCalibration().profile_id,

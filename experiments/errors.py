@@ -6,7 +6,8 @@
     ├── InvalidExperiment (ValueError)  a count, seed, range or engine option that cannot run
     ├── ExperimentNotFound              no experiment with that id in the database
     ├── ExperimentConflict              resume of a running one, abort of a finished one
-    └── EngineUnavailable               Ray not reachable or not installed, workers failed
+    ├── EngineUnavailable               Ray not reachable or not installed, workers failed
+    └── WorkerMismatch                  a worker's controller weights are not the experiment's
 
 ``InvalidExperiment.field`` names the option at fault (``n``, ``seed``, ``ranges.mass_kg``).
 """
@@ -36,4 +37,8 @@ class ExperimentConflict(ExperimentError):
 
 
 class EngineUnavailable(ExperimentError):
+    pass
+
+
+class WorkerMismatch(ExperimentError):
     pass

@@ -85,6 +85,8 @@ class RayEngine:
     def __init__(self, workers: int, address: str | None = None) -> None:
         self.workers = workers
         self.address = address or os.environ.get("RAY_ADDRESS") or None
+        self.startup_s: float | None = None
+        """How long joining or starting Ray took in the last run (the benchmark reports it)."""
 
     def preflight(self) -> None:
         """Fail fast (``EngineUnavailable``) when Ray is missing or the address is unreachable."""
@@ -96,6 +98,7 @@ class RayEngine:
             check_reachable(self.address)
 
     def _init(self) -> Any:
+        started = time.perf_counter()
         self.preflight()
         import ray
 
@@ -109,6 +112,7 @@ class RayEngine:
                 include_dashboard=False,
                 log_to_driver=False,
             )
+        self.startup_s = time.perf_counter() - started
         return ray
 
     def run(

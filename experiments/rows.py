@@ -20,7 +20,8 @@ EPISODE_COLUMNS = (
     "idx, seed, outcome, failure_cause, reason, attempts, sim_time_s, wall_time_s,"
     " max_jaw_force_n, peak_f1, peak_f2, peak_f3, shape, size_x, size_y, size_z, mass_kg,"
     " friction, obj_x, obj_y, obj_z, target_x, target_y, target_z, final_x, final_y, final_z,"
-    " calibration, task, finished_at"
+    " calibration, crushed, deformation_mm, grasp_attempts, crush_force_n, yield_force_n,"
+    " task, finished_at"
 )
 
 
@@ -52,6 +53,7 @@ class ExperimentRow:
     address: str | None
     done: int
     successes: int
+    crushed: int
     retried: int
     runner_pid: int | None
 
@@ -70,6 +72,8 @@ class ExperimentRow:
             "episodes_done": self.done,
             "successes": self.successes,
             "success_rate": self.successes / self.done if self.done else None,
+            "crushed": self.crushed,
+            "crushed_rate": self.crushed / self.done if self.done else None,
             "retried": self.retried,
         }
 
@@ -111,6 +115,11 @@ def episode_row(experiment_id: int, idx: int, record: dict[str, Any]) -> dict[st
         "final_y": final[1],
         "final_z": final[2],
         "calibration": None if cal is None else f"{cal['jaw']}/{cal['muscle']}",
+        "crushed": None if "crushed" not in record else int(record["crushed"]),
+        "deformation_mm": record.get("deformation_mm"),
+        "grasp_attempts": record.get("grasp_attempts"),
+        "crush_force_n": obj.get("crush_force_n"),
+        "yield_force_n": obj.get("yield_force_n"),
         "task": json.dumps(task),
         "finished_at": now(),
     }

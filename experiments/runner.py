@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 from experiments.config import ExperimentConfig, provenance
@@ -90,10 +90,12 @@ class Progress:
 
 
 def create_experiment(store: ExperimentStore, config: ExperimentConfig, engine: Engine) -> int:
-    """Record a new experiment, owned by this process until a runner claims it."""
+    """Record a new experiment, owned by this process until a runner claims it, with the
+    sha256 of its controller's weights fixed (``InvalidExperiment`` if they are missing)."""
+    config = replace(config, grasp=config.grasp.pinned())
     return store.create(
         config,
-        provenance(),
+        provenance(config),
         engine=engine.name,
         workers=engine.workers,
         address=engine.address,
@@ -102,8 +104,13 @@ def create_experiment(store: ExperimentStore, config: ExperimentConfig, engine: 
 
 
 def reopen_experiment(store: ExperimentStore, experiment_id: int) -> ExperimentRow:
-    """Make a stopped experiment runnable again (resume); a running one is a conflict."""
+    """Make a stopped experiment runnable again (resume) with its stored settings; a running
+    one, or one whose controller weights changed since, is a conflict."""
     row = store.get(experiment_id)
+    try:
+        row.config.grasp.pinned()
+    except InvalidExperiment as exc:
+        raise ExperimentConflict(f"experiment {experiment_id} cannot resume: {exc}") from None
     if row.status == "running":
         raise ExperimentConflict(f"experiment {experiment_id} is running: abort it first")
     if row.done >= row.config.episodes:

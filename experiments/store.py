@@ -1,4 +1,4 @@
-"""The experiments' tables in the trial-log database (migration 0005).
+"""The experiments' tables in the trial-log database (migrations 0005, 0006).
 
 One ``ExperimentStore`` per process and thread of use; every write is its own short
 transaction, so an episode is on disk as soon as ``add_episode`` returns and a crash keeps
@@ -95,7 +95,7 @@ class ExperimentStore:
             )
 
     def _row(self, r: sqlite3.Row) -> ExperimentRow:
-        done, successes = self.counts(r["id"])
+        done, successes, crushed = self._counts(r["id"])
         return ExperimentRow(
             id=r["id"],
             status=r["status"],
@@ -109,6 +109,7 @@ class ExperimentStore:
             address=r["address"],
             done=done,
             successes=successes,
+            crushed=crushed,
             retried=r["retried"],
             runner_pid=r["runner_pid"],
         )
@@ -121,22 +122,32 @@ class ExperimentStore:
         return self._row(r)
 
     def list_experiments(
-        self, *, limit: int = 50, offset: int = 0
+        self, *, limit: int = 50, offset: int = 0, grasp_mode: str | None = None
     ) -> tuple[list[ExperimentRow], int]:
+        """Newest first; ``grasp_mode``: only experiments in that mode."""
         self.mark_stale()
+        where, args = "", list[Any]()
+        if grasp_mode is not None:
+            where = " WHERE COALESCE(json_extract(config, '$.grasp_mode.name'), 'original') = ?"
+            args = [grasp_mode]
         rows = self.conn.execute(
-            "SELECT * FROM experiments ORDER BY id DESC LIMIT ? OFFSET ?", (limit, offset)
+            f"SELECT * FROM experiments{where} ORDER BY id DESC LIMIT ? OFFSET ?",
+            (*args, limit, offset),
         ).fetchall()
-        (total,) = self.conn.execute("SELECT COUNT(*) FROM experiments").fetchone()
+        (total,) = self.conn.execute(f"SELECT COUNT(*) FROM experiments{where}", args).fetchone()
         return [self._row(r) for r in rows], int(total)
 
-    def counts(self, experiment_id: int) -> tuple[int, int]:
-        done, ok = self.conn.execute(
-            "SELECT COUNT(*), COALESCE(SUM(outcome = 'success'), 0) FROM experiment_episodes"
-            " WHERE experiment_id = ?",
+    def _counts(self, experiment_id: int) -> tuple[int, int, int]:
+        done, ok, crushed = self.conn.execute(
+            "SELECT COUNT(*), COALESCE(SUM(outcome = 'success'), 0), COALESCE(SUM(crushed), 0)"
+            " FROM experiment_episodes WHERE experiment_id = ?",
             (experiment_id,),
         ).fetchone()
-        return int(done), int(ok)
+        return int(done), int(ok), int(crushed)
+
+    def counts(self, experiment_id: int) -> tuple[int, int]:
+        """Stored episodes and successes."""
+        return self._counts(experiment_id)[:2]
 
     def done_indices(self, experiment_id: int) -> set[int]:
         rows = self.conn.execute(
@@ -158,10 +169,21 @@ class ExperimentStore:
                 )
 
     def episodes(
-        self, experiment_id: int, *, outcome: str | None = None, limit: int = 100, offset: int = 0
+        self,
+        experiment_id: int,
+        *,
+        outcome: str | None = None,
+        crushed: bool | None = None,
+        limit: int = 100,
+        offset: int = 0,
     ) -> tuple[list[dict[str, Any]], int]:
-        where = "experiment_id = ?" + ("" if outcome is None else " AND outcome = ?")
-        args: list[Any] = [experiment_id] if outcome is None else [experiment_id, outcome]
+        """Stored episodes by index, of one ``outcome`` and crushed or not if given."""
+        where, args = "experiment_id = ?", list[Any]([experiment_id])
+        if outcome is not None:
+            where, args = f"{where} AND outcome = ?", [*args, outcome]
+        if crushed is not None:
+            where = f"{where} AND COALESCE(crushed, 0) = ?"
+            args = [*args, int(crushed)]
         rows = self.conn.execute(
             f"SELECT {EPISODE_COLUMNS} FROM experiment_episodes WHERE {where}"
             " ORDER BY idx LIMIT ? OFFSET ?",

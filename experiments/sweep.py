@@ -8,16 +8,17 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
+from controllers.grasp_modes import GraspMode
 from experiments.config import ExperimentConfig
+from experiments.grasp_settings import GraspSettings
 from experiments.jobs import jobs_for
 from experiments.runner import make_engine
 from sim.sweep import NO_HARM, Harm
 
 if TYPE_CHECKING:
-    from controllers.grasp_modes import GraspMode
     from sim.rig import ForceSensing
 
 
@@ -70,12 +71,18 @@ def run_sweep(
     """Run ``n`` random episodes on ``workers`` local processes in ``grasp_mode``, every
     object made fragile or deformable by ``harm``, the controller reading the jaw forces
     ``force_sensing`` gives; episodes in index order."""
-    config = ExperimentConfig.from_dict({"episodes": n, "seed": seed})
+    crush, yield_force = harm
+    grasp = GraspSettings(
+        mode=GraspMode() if grasp_mode is None else grasp_mode,
+        force_sensing=force_sensing,
+        crush_force_n=None if crush is None else (crush, crush),
+        yield_force_n=yield_force,
+    )
+    config = replace(ExperimentConfig.from_dict({"episodes": n, "seed": seed}), grasp=grasp)
     engine = make_engine("local", workers)
     records: list[dict[str, Any]] = []
     start = time.perf_counter()
-    jobs = jobs_for(config, grasp_mode=grasp_mode, harm=harm, force_sensing=force_sensing)
-    engine.run(jobs, records.append, lambda: False)
+    engine.run(jobs_for(config), records.append, lambda: False)
     records.sort(key=lambda r: r["index"])
     mode = {"name": "original"} if grasp_mode is None else grasp_mode.to_dict()
     result = SweepResult(records, time.perf_counter() - start, workers, grasp_mode=mode)

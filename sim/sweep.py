@@ -141,7 +141,7 @@ class _PeakForces:
 
 
 _CONTROLLERS: dict[Any, Any] = {}
-"""The shipped controller of each grasp mode, loaded once per worker process."""
+"""The controller of each (version, grasp mode), loaded once per worker process."""
 
 
 def run_seed_episode(
@@ -154,14 +154,16 @@ def run_seed_episode(
     grasp_mode: GraspMode | None = None,
     harm: Harm = NO_HARM,
     force_sensing: ForceSensing = "contact",
+    controller_version: str | None = None,
 ) -> dict[str, Any]:
-    """One episode of ``random_task(seed)`` with the shipped controller in ``grasp_mode``
-    (default ``original``), reading the jaw forces ``force_sensing`` gives, as a record.
+    """One episode of ``random_task(seed)`` with the controller ``controller_version``
+    (default: the shipped one) in ``grasp_mode`` (default ``original``), reading the jaw
+    forces ``force_sensing`` gives, as a record.
 
     The record: ``seed, task, outcome`` (``success``, ``failure`` or ``aborted``),
     ``success, reason, failure_cause, sim_time_s, wall_time_s, max_jaw_force_n,
-    peak_forces_n, crushed, deformation_mm, final_object_position, calibration`` (the
-    sim's profile ids).
+    peak_forces_n, crushed, deformation_mm, grasp_attempts, final_object_position,
+    calibration`` (the sim's profile ids), ``controller_sha256``.
     """
     import asyncio
 
@@ -169,9 +171,10 @@ def run_seed_episode(
     from sim.episode import run_episode
     from sim.rig import SimRig
 
-    if grasp_mode not in _CONTROLLERS:
-        _CONTROLLERS[grasp_mode] = GrasperController.load(grasp_mode=grasp_mode)
-    controller = _CONTROLLERS[grasp_mode]
+    key = (controller_version, grasp_mode)
+    if key not in _CONTROLLERS:
+        _CONTROLLERS[key] = GrasperController.load(controller_version, grasp_mode=grasp_mode)
+    controller = _CONTROLLERS[key]
     task = random_task(seed, ranges, pneumatics=pneumatics, harm=harm)
     peaks = _PeakForces()
 
@@ -201,8 +204,10 @@ def run_seed_episode(
             "peak_forces_n": [round(p, 4) for p in peaks.peaks],
             "crushed": summary["crushed"],
             "deformation_mm": summary["deformation_mm"],
+            "grasp_attempts": summary.get("attempts", 1),
             "final_object_position": summary["final_object_position"],
             "calibration": calibration,
+            "controller_sha256": controller.weights_sha256,
         }
 
     return asyncio.run(episode())

@@ -1,13 +1,28 @@
-// The experiments page: start and follow stored sweeps, and for one experiment the bed map
-// by outcome, success against mass / size / friction / height in bins, the failures by
-// cause, and a failed episode replayed as a trial with one click.
+// The experiments page: start and follow stored sweeps (grasp mode, force sensing,
+// controller version, harm settings), and for one experiment the bed map coloured by
+// outcome, crush, dent or grasp attempts, success against mass / size / friction / height in
+// bins, the failures by cause, and a failed episode replayed as a trial with one click.
 
 const OUTCOME_COLOURS = { success: "#2e7d32", failure: "#c62828", error: "#757575" };
 const BED_HALF_M = 0.255;
 const BINS = 8;
 const EPISODE_PAGE = 5000;
 const $ = (id) => document.getElementById(id);
-const state = { selected: null, experiment: null, episodes: [], ws: null };
+const state = { selected: null, experiment: null, episodes: [], ws: null, colourBy: "outcome" };
+
+// The colour of an episode on the bed map by the chosen property, and that property's legend.
+const COLOURINGS = {
+  outcome: { legend: "green placed, red failed, grey error", colour: (e) => OUTCOME_COLOURS[e.outcome] || "#000" },
+  crushed: { legend: "red crushed, green intact, grey not fragile", colour: (e) => (e.crush_force_n === null ? "#9e9e9e" : e.crushed ? "#c62828" : "#2e7d32") },
+  deformation: {
+    legend: "dent: green none, to red at the experiment's deepest",
+    colour: (e, max) => `hsl(${120 - 120 * Math.min(1, (e.deformation_mm || 0) / (max || 1))}, 70%, 38%)`,
+  },
+  grasp_attempts: {
+    legend: "grasps: green 1, orange 2, red 3 or more",
+    colour: (e) => ["#2e7d32", "#2e7d32", "#ef6c00", "#c62828"][Math.min(3, e.grasp_attempts || 1)],
+  },
+};
 
 function token() { return sessionStorage.getItem("grasper-token") || ""; }
 
@@ -41,10 +56,12 @@ function drawBedMap(episodes) {
   const side = Math.min(w, h) - 30, x0 = (w - side) / 2, y0 = 20;
   const px = (x) => x0 + ((x + BED_HALF_M) / (2 * BED_HALF_M)) * side;
   const py = (y) => y0 + ((BED_HALF_M - y) / (2 * BED_HALF_M)) * side;
+  const colouring = COLOURINGS[state.colourBy];
+  const deepest = Math.max(0, ...episodes.map((e) => e.deformation_mm || 0));
   ctx.strokeStyle = "#90a4ae"; ctx.strokeRect(x0, y0, side, side);
-  ctx.fillStyle = "#1d1d1f"; ctx.fillText("bed (510 x 510 mm): object start -> target", x0, 14);
+  ctx.fillStyle = "#1d1d1f"; ctx.fillText(`bed (510 x 510 mm): object start -> target; ${colouring.legend}`, x0, 14);
   for (const e of episodes) {
-    const colour = OUTCOME_COLOURS[e.outcome] || "#000";
+    const colour = colouring.colour(e, deepest);
     ctx.strokeStyle = colour; ctx.globalAlpha = 0.35;
     ctx.beginPath(); ctx.moveTo(px(e.obj_x), py(e.obj_y)); ctx.lineTo(px(e.target_x), py(e.target_y)); ctx.stroke();
     ctx.globalAlpha = 1; ctx.fillStyle = colour;
@@ -52,6 +69,7 @@ function drawBedMap(episodes) {
     ctx.fillRect(px(e.target_x) - 1.5, py(e.target_y) - 1.5, 3, 3);
   }
   canvas.dataset.points = String(episodes.length);
+  canvas.dataset.colourBy = state.colourBy;
 }
 
 // Success rate per bin of `value(e)`; bar labels give the episodes in each bin.
@@ -99,16 +117,28 @@ function showExperiment(exp) {
   $("experiment-title").textContent = `Experiment ${exp.id}: ${total} episodes, seed ${exp.config.seed}`;
   $("experiment-status").textContent = exp.status;
   $("experiment-status").className = `status-${exp.status}`;
+  $("experiment-settings").textContent = settingsText(exp.config);
   $("experiment-reason").textContent = exp.reason || "";
   const rate = exp.success_rate === null ? "-" : `${(100 * exp.success_rate).toFixed(0)} %`;
   $("progress").max = total; $("progress").value = exp.episodes_done;
-  $("progress-text").textContent = `${exp.episodes_done} / ${total}, success ${rate}, retried ${exp.retried}`;
+  const crushed = exp.crushed ? `, crushed ${exp.crushed}` : "";
+  $("progress-text").textContent = `${exp.episodes_done} / ${total}, success ${rate}${crushed}, retried ${exp.retried}`;
   $("abort").hidden = exp.status !== "running";
   $("resume").hidden = exp.status === "running" || exp.episodes_done >= total;
   $("csv-link").hidden = false;
   $("csv-link").href = `/experiments/${exp.id}/episodes.csv`;
   const failures = $("failures").querySelector("tbody");
   failures.replaceChildren(...Object.entries(exp.failures).map(([cause, n]) => row([n, cause])));
+}
+
+function settingsText(config) {
+  const mode = config.grasp_mode;
+  const params = Object.entries(mode).filter(([k]) => k !== "name").map(([k, v]) => ` ${k} ${v}`).join("");
+  const parts = [`mode ${mode.name}${params}`, `${config.force_sensing} sensing`,
+    `controller ${config.controller.name} (${(config.controller.sha256 || "?").slice(0, 12)})`];
+  if (config.crush_force_n) parts.push(`crush force ${config.crush_force_n[0]}-${config.crush_force_n[1]} N`);
+  if (config.yield_force_n !== null) parts.push(`yield force ${config.yield_force_n} N`);
+  return parts.join(", ");
 }
 
 function row(cells) {
@@ -128,7 +158,8 @@ async function loadEpisodes(id) {
   state.episodes = all;
   const failed = all.filter((e) => e.outcome !== "success");
   $("failed-episodes").querySelector("tbody").replaceChildren(...failed.map((e) => {
-    const tr = row([e.idx, e.seed, `${e.shape} ${e.mass_kg.toFixed(3)} kg`, e.failure_cause || e.outcome]);
+    const harm = e.crushed ? "crushed" : e.deformation_mm ? `dent ${e.deformation_mm.toFixed(2)} mm` : "";
+    const tr = row([e.idx, e.seed, `${e.shape} ${e.mass_kg.toFixed(3)} kg`, e.grasp_attempts ?? "-", harm, e.failure_cause || e.outcome]);
     tr.dataset.idx = String(e.idx);
     tr.addEventListener("click", () => replay(e));
     return tr;
@@ -138,6 +169,7 @@ async function loadEpisodes(id) {
 
 async function replay(episode) {
   const task = episode.task;
+  const config = state.experiment.config;
   const body = {
     rig: "sim",
     object: task.object,
@@ -145,10 +177,14 @@ async function replay(episode) {
     target_position: task.target_position,
     seed: task.seed,
     realtime: true,
+    controller: config.controller.name,
+    grasp_mode: config.grasp_mode.name,
     options: {
       start_position: task.start_position,
       pneumatics: task.pneumatics,
-      max_duration_s: state.experiment.config.max_time_s,
+      max_duration_s: config.max_time_s,
+      force_sensing: config.force_sensing,
+      ...Object.fromEntries(Object.entries(config.grasp_mode).filter(([k]) => k !== "name")),
     },
   };
   try {
@@ -189,10 +225,12 @@ async function select(id) {
 }
 
 async function refreshList() {
-  const page = await api("/experiments?limit=50");
+  const mode = $("mode-filter").value;
+  const page = await api(`/experiments?limit=50${mode ? `&grasp_mode=${encodeURIComponent(mode)}` : ""}`);
   $("experiment-rows").replaceChildren(...page.items.map((e) => {
     const rate = e.success_rate === null ? "-" : `${(100 * e.success_rate).toFixed(0)} %`;
-    const tr = row([e.id, e.status, `${e.episodes_done}/${e.config.episodes}`, rate, e.config.seed]);
+    const crushed = e.crushed_rate === null ? "-" : `${(100 * e.crushed_rate).toFixed(0)} %`;
+    const tr = row([e.id, e.status, `${e.episodes_done}/${e.config.episodes}`, rate, crushed, e.config.grasp_mode.name, e.config.seed]);
     tr.dataset.id = String(e.id);
     tr.classList.toggle("selected", e.id === state.selected);
     tr.addEventListener("click", () => select(e.id));
@@ -209,7 +247,15 @@ async function start(event) {
     engine: f.get("engine"),
     workers: Number(f.get("workers")),
     max_time_s: Number(f.get("max_time_s")),
+    grasp_mode: { name: f.get("grasp_mode") },
+    force_sensing: f.get("force_sensing"),
+    controller: f.get("controller"),
   };
+  for (const name of state.modeParameters) {
+    if (f.get(name) !== "") body.grasp_mode[name] = Number(f.get(name));
+  }
+  if (f.get("crush_lo") !== "" || f.get("crush_hi") !== "") body.crush_force_n = [Number(f.get("crush_lo")), Number(f.get("crush_hi"))];
+  if (f.get("yield_force_n") !== "") body.yield_force_n = Number(f.get("yield_force_n"));
   $("form-error").textContent = "";
   try {
     const exp = await api("/experiments", { method: "POST", headers: headers(true), body: JSON.stringify(body) });
@@ -235,6 +281,18 @@ async function init() {
     $("token").value = token();
     $("token").addEventListener("change", (e) => sessionStorage.setItem("grasper-token", e.target.value));
   }
+  const options = await api("/experiments/options");
+  state.modeParameters = options.mode_parameters;
+  const fill = (select, names, blank) => select.replaceChildren(...(blank ? [""] : []).concat(names).map((n) => {
+    const option = document.createElement("option"); option.value = n; option.textContent = n || "every mode"; return option;
+  }));
+  fill($("grasp-mode"), options.grasp_modes);
+  fill($("mode-filter"), options.grasp_modes, true);
+  fill($("force-sensing"), options.force_sensing);
+  fill($("controller"), options.controllers);
+  fill($("engine"), options.engines);
+  $("mode-filter").addEventListener("change", refreshList);
+  $("colour-by").addEventListener("change", (e) => { state.colourBy = e.target.value; drawBedMap(state.episodes); });
   $("experiment-form").addEventListener("submit", start);
   $("abort").addEventListener("click", () => post("abort"));
   $("resume").addEventListener("click", () => post("resume"));

@@ -1,4 +1,5 @@
-"""Experiments: start, list, inspect, page episodes, abort, resume, CSV, live progress.
+"""Experiments: start, list, inspect, page episodes, abort, resume, CSV, live progress, and
+the options a new one can take.
 
 An experiment runs in a process of its own (``experiments.background``), never on a rig's
 thread or this event loop; one at a time per server. Reads are small SQLite queries on
@@ -20,10 +21,14 @@ from fastapi import APIRouter, Path, Query, Request, WebSocket, WebSocketDisconn
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 
+from controllers.grasp_modes import GRASP_MODES
+from controllers.versions import list_versions
 from experiments import ExperimentConfig, ExperimentError, ExperimentStore
 from experiments.background import BackgroundRuns
 from experiments.errors import EngineUnavailable, ExperimentNotFound, InvalidExperiment
 from experiments.export import csv_chunks
+from experiments.grasp_settings import MODE_PARAMETERS
+from experiments.runner import ENGINES
 from experiments.store import FINAL_STATUSES
 from server.auth import deny_websocket, websocket_access
 from server.deps import MUTATION
@@ -34,6 +39,7 @@ from server.errors import (
     InvalidExperimentRequest,
 )
 from server.models import ErrorOut
+from sim.rig import FORCE_SENSING
 
 router = APIRouter(tags=["experiments"])
 ExperimentId = Annotated[int, Path(ge=1, le=2**62, description="experiment id")]
@@ -57,6 +63,20 @@ class ExperimentRequest(BaseModel):
     )
     pneumatics: bool = True
     max_time_s: float = Field(120.0, gt=0.0, le=3600.0, allow_inf_nan=False)
+    grasp_mode: str | dict[str, Any] = Field(
+        "original",
+        description="a grasp mode name, or {name, inhibit_gain, closing_speed_mm_s, ...}",
+    )
+    force_sensing: str = Field(
+        "contact", max_length=32, description="the jaw force the controller reads: contact, proxy"
+    )
+    controller: str | dict[str, Any] = Field(
+        "grasper", description="controller version name or .npz path (or {name, sha256})"
+    )
+    crush_force_n: tuple[float, float] | None = Field(
+        None, description="[low, high] N: every object fragile, its crush force drawn from it"
+    )
+    yield_force_n: float | None = Field(None, description="N: every object dents above it")
     engine: Literal["local", "ray"] = "local"
     workers: int = Field(1, ge=1, le=256, description="processes (local) or Ray CPUs")
     address: str | None = Field(None, max_length=256, description="Ray cluster HOST:PORT")
@@ -76,6 +96,8 @@ class ExperimentOut(BaseModel):
     episodes_done: int
     successes: int
     success_rate: float | None
+    crushed: int
+    crushed_rate: float | None
     retried: int
     failures: dict[str, int]
 
@@ -121,12 +143,34 @@ def _mapped(exc: ExperimentError) -> Exception:
     return ExperimentBusy(str(exc))
 
 
+class ExperimentOptions(BaseModel):
+    grasp_modes: list[str]
+    mode_parameters: list[str]
+    force_sensing: list[str]
+    controllers: list[str]
+    engines: list[str]
+
+
+@router.get("/experiments/options")
+async def experiment_options() -> ExperimentOptions:
+    """What an experiment can be given: grasp modes and their parameters, force sensings,
+    the controller versions installed here, engines (the dashboard's form reads this)."""
+    versions = await asyncio.to_thread(list_versions)
+    return ExperimentOptions(
+        grasp_modes=list(GRASP_MODES),
+        mode_parameters=list(MODE_PARAMETERS),
+        force_sensing=list(FORCE_SENSING),
+        controllers=[v.name for v in versions],
+        engines=list(ENGINES),
+    )
+
+
 @router.post("/experiments", status_code=201, dependencies=MUTATION, responses=RESPONSES)
 async def create_experiment(body: ExperimentRequest, request: Request) -> ExperimentOut:
     """Start an experiment in the background (one at a time); its episodes are stored as
     they finish."""
     runs = _runs(request.app)
-    spec = body.model_dump(include={"episodes", "seed", "ranges", "pneumatics", "max_time_s"})
+    spec = body.model_dump(exclude={"engine", "workers", "address"})
     try:
         config = ExperimentConfig.from_dict(spec)
         engine = runs.engine(body.engine, body.workers, body.address)
@@ -142,11 +186,16 @@ async def list_experiments(
     request: Request,
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
     offset: Annotated[int, Query(ge=0, le=2**31)] = 0,
+    grasp_mode: Annotated[str | None, Query(max_length=64)] = None,
 ) -> ExperimentPage:
-    """Experiments, newest first."""
+    """Experiments, newest first (``grasp_mode``: only those in that mode)."""
+    if grasp_mode is not None and grasp_mode not in GRASP_MODES:
+        raise InvalidExperimentRequest(
+            "grasp_mode", f"must be one of {', '.join(GRASP_MODES)}, got {grasp_mode!r}"
+        )
     runs = _runs(request.app)
     runs.reap()
-    rows, total = runs.store.list_experiments(limit=limit, offset=offset)
+    rows, total = runs.store.list_experiments(limit=limit, offset=offset, grasp_mode=grasp_mode)
     items = [ExperimentOut(**r.to_dict(), failures=runs.store.failures(r.id)) for r in rows]
     return ExperimentPage(items=items, total=total, limit=limit, offset=offset)
 
@@ -164,13 +213,17 @@ async def get_episodes(
     experiment_id: ExperimentId,
     request: Request,
     outcome: Outcome | None = None,
+    crushed: bool | None = None,
     limit: Annotated[int, Query(ge=1, le=5000)] = 500,
     offset: Annotated[int, Query(ge=0, le=2**31)] = 0,
 ) -> EpisodePage:
-    """Stored episodes by index (task, outcome, cause, sim time, peak forces), paged."""
+    """Stored episodes by index (task, outcome, cause, sim time, peak forces, harm,
+    attempts), paged; filtered by ``outcome`` and ``crushed`` if given."""
     runs = _runs(request.app)
     _out(runs, experiment_id)
-    items, total = runs.store.episodes(experiment_id, outcome=outcome, limit=limit, offset=offset)
+    items, total = runs.store.episodes(
+        experiment_id, outcome=outcome, crushed=crushed, limit=limit, offset=offset
+    )
     return EpisodePage(
         experiment_id=experiment_id, items=items, total=total, limit=limit, offset=offset
     )
