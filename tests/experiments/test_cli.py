@@ -17,11 +17,13 @@ from typing import Any
 import pyarrow.parquet as pq
 import pytest
 
+from controllers.grasp_modes import GRASP_MODES
 from harness.server_process import free_port
 from sim.sweep import episode_seeds
 
 ROOT = Path(__file__).resolve().parents[2]
 GRASPER = str(Path(sys.executable).parent / "grasper")
+MODES = ", ".join(GRASP_MODES)
 
 
 def _grasper(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
@@ -42,6 +44,15 @@ def _json(*args: str) -> Any:
         (("--n", "-5"), 2, "episodes: must be within [1, 1000000], got -5"),
         (("--n", "5", "--friction", "0.5", "9"), 2, "ranges.friction: [0.5, 9.0] is outside"),
         (("--n", "5", "--workers", "0"), 2, "workers: must be an integer within [1, 256]"),
+        (("--n", "5", "--grasp-mode", "squeeze"), 2, f"grasp_mode: must be one of {MODES}"),
+        (
+            ("--n", "5", "--grasp-mode", "force-inhibit", "--inhibit-gain", "9"),
+            2,
+            "grasp_mode: inhibit_gain must lie in",
+        ),
+        (("--n", "5", "--crush-force", "20", "5"), 2, "crush_force_n: must have low <= high"),
+        (("--n", "5", "--controller", "nosuch"), 2, "controller: no controller version named"),
+        (("--n", "5", "--force-sensing", "optical"), 2, "force_sensing: must be one of contact"),
         (
             ("--n", "5", "--engine", "ray", "--address", "127.0.0.1:{port}"),
             1,
@@ -68,9 +79,22 @@ def test_unknown_experiment_is_a_clear_error(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_run_json_then_list_show_and_export(tmp_path: Path) -> None:
     db = str(tmp_path / "log.sqlite")
-    out = _json("run", "--n", "3", "--seed", "9", "--max-time", "6", "--workers", "2", "--db", db)
+    settings = ("--grasp-mode", "force-inhibit", "--inhibit-gain", "1.5", "--force-sensing",
+                "proxy", "--crush-force", "5", "20", "--yield-force", "8")  # fmt: skip
+    out = _json("run", "--n", "3", "--seed", "9", "--max-time", "6", "--workers", "2", *settings,
+                "--db", db)  # fmt: skip
     summary, episodes = out["summary"], out["episodes"]
     assert summary["status"] == "finished" and summary["episodes_done"] == 3
+    config = summary["config"]
+    assert config["grasp_mode"] == {"name": "force-inhibit", "inhibit_gain": 1.5}
+    assert (config["force_sensing"], config["crush_force_n"], config["yield_force_n"]) == (
+        "proxy", [5.0, 20.0], 8.0,
+    )  # fmt: skip
+    assert config["controller"]["name"] == "grasper" and len(config["controller"]["sha256"]) == 64
+    assert _json("list", "--grasp-mode", "original", "--db", db)["total"] == 0
+    shown = _grasper("show", str(summary["id"]), "--db", db).stdout
+    assert "mode force-inhibit inhibit_gain 1.5, proxy sensing, controller grasper (" in shown
+    assert "crush force 5-20 N, yield force 8 N" in shown
     assert [e["seed"] for e in episodes] == episode_seeds(9, 3)
     assert all(e["success"] is False and e["failure_cause"] for e in episodes)
     assert sum(summary["failures"].values()) == 3
@@ -81,7 +105,9 @@ def test_run_json_then_list_show_and_export(tmp_path: Path) -> None:
         done = _grasper("export", str(summary["id"]), "--format", fmt, "-o", str(path), "--db", db)
         assert done.returncode == 0, done.stderr
     with csv_path.open() as f:
-        assert [int(r["seed"]) for r in csv.DictReader(f)] == episode_seeds(9, 3)
+        rows = list(csv.DictReader(f))
+    assert [int(r["seed"]) for r in rows] == episode_seeds(9, 3)
+    assert all(5 <= float(r["crush_force_n"]) <= 20 and r["crushed"] == "0" for r in rows)
     assert pq.read_table(parquet_path).column("seed").to_pylist() == episode_seeds(9, 3)
     done = _grasper("export", str(summary["id"]), "--format", "xlsx", "--db", db)
     assert done.returncode == 2 and "--format must be csv or parquet" in done.stderr

@@ -8,11 +8,14 @@ import os
 import signal
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from controllers.grasp_modes import GraspMode
+from controllers.weights_io import DEFAULT_WEIGHTS, sha256_of
 from experiments import (
     ExperimentConfig,
     ExperimentStore,
@@ -22,6 +25,7 @@ from experiments import (
     run_experiment,
 )
 from experiments.jobs import jobs_for
+from sim.sweep import run_seed_episode
 
 CONFIG = {"episodes": 3, "seed": 4, "max_time_s": 40.0}
 DETERMINED = ("index", "seed", "task", "outcome", "reason", "sim_time_s", "max_jaw_force_n",
@@ -112,3 +116,37 @@ def test_ray_retries_an_episode_whose_worker_died(tmp_path: Path) -> None:
     episodes, _ = store.episodes(experiment_id)
     assert sorted(e["attempts"] for e in episodes) == [1, 2]
     assert all(e["outcome"] != "error" for e in episodes)
+
+
+@pytest.mark.slow
+def test_grasp_settings_reach_every_episode_and_resume_keeps_them(tmp_path: Path) -> None:
+    store = ExperimentStore(tmp_path / "log.sqlite")
+    config = ExperimentConfig.from_dict(
+        {**CONFIG, "episodes": 2, "grasp_mode": {"name": "force-cap", "closing_speed_mm_s": 3.0},
+         "force_sensing": "proxy", "crush_force_n": [1.0, 2.0], "yield_force_n": 3.0}
+    )  # fmt: skip
+    experiment_id = create_experiment(store, config, make_engine("local", 1))
+    row = run_experiment(
+        store, experiment_id, make_engine("local", 1),
+        should_stop=lambda: "stopped by the test" if store.counts(experiment_id)[0] else None,
+    )  # fmt: skip
+    assert row.status == "aborted" and row.done == 1
+    reopen_experiment(store, experiment_id)
+    row = run_experiment(store, experiment_id, make_engine("local", 1))
+    assert row.status == "finished" and row.done == 2 and row.crushed == 2
+    assert row.config.grasp == replace(config.grasp, controller_sha256=sha256_of(DEFAULT_WEIGHTS))
+    stored, _ = store.episodes(experiment_id)
+    for episode, seed in zip(stored, config.seeds(), strict=True):
+        crush, yield_force = config.grasp.harm_for(seed)
+        assert 1.0 <= (crush or 0) <= 2.0
+        direct = run_seed_episode(
+            seed, pneumatics=True, max_time_s=CONFIG["max_time_s"],
+            grasp_mode=GraspMode("force-cap", closing_speed_mm_s=3.0),
+            harm=(crush, yield_force), force_sensing="proxy",
+        )  # fmt: skip
+        assert episode["task"] == direct["task"]
+        assert (episode["crush_force_n"], episode["yield_force_n"]) == (crush, 3.0)
+        assert episode["crushed"] == 1 and episode["failure_cause"].startswith("crushed in phase")
+        assert (episode["reason"], episode["deformation_mm"], episode["grasp_attempts"]) == (
+            direct["reason"], direct["deformation_mm"], direct["grasp_attempts"],
+        )  # fmt: skip
