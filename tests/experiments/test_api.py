@@ -15,6 +15,7 @@ import httpx
 import pytest
 from websockets.sync.client import connect
 
+from controllers.grasp_modes import GRASP_MODES
 from experiments import ExperimentStore
 from harness.server_process import ServerProcess
 from sim.sweep import episode_seeds
@@ -117,6 +118,15 @@ def test_abort_mid_run_keeps_what_finished_and_resume_completes(server: ServerPr
         ({"episodes": 5, "ranges": {"mass_kg": [0.1, 80]}}, "ranges.mass_kg"),
         ({"episodes": 5, "workers": 64}, "workers"),
         ({"episodes": 5, "engine": "local", "address": "10.0.0.1:6379"}, "address"),
+        ({"episodes": 5, "grasp_mode": "squeeze"}, "grasp_mode"),
+        (
+            {"episodes": 5, "grasp_mode": {"name": "force-cap", "closing_speed_mm_s": 0}},
+            "grasp_mode",
+        ),
+        ({"episodes": 5, "force_sensing": "optical"}, "force_sensing"),
+        ({"episodes": 5, "controller": "nosuch"}, "controller"),
+        ({"episodes": 5, "crush_force_n": [20, 5]}, "crush_force_n"),
+        ({"episodes": 5, "yield_force_n": 0}, "yield_force_n"),
     ],
 )
 def test_bad_requests_are_422_naming_the_field(
@@ -160,3 +170,34 @@ def test_stopping_the_server_aborts_its_experiment_and_keeps_the_episodes(tmp_pa
     assert row.status == "aborted"
     assert (row.reason or "").startswith("the server that started it stopped; the ")
     assert row.done == len(store.done_indices(experiment["id"])) >= 1
+
+
+def test_options_list_the_controllers_modes_and_settings_are_stored(
+    server: ServerProcess,
+) -> None:
+    with server.client() as c:
+        options = c.get("/experiments/options").json()
+        assert options["grasp_modes"] == list(GRASP_MODES)
+        assert options["force_sensing"] == ["contact", "proxy"]
+        assert "grasper" in options["controllers"] and options["engines"] == ["local", "ray"]
+        bad = c.get("/experiments", params={"grasp_mode": "squeeze"})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "grasp_mode"
+        body = {"episodes": 2, "seed": 3, "max_time_s": 3.0, "workers": 1,
+                "grasp_mode": {"name": "force-cap", "closing_speed_mm_s": 4},
+                "force_sensing": "proxy", "crush_force_n": [5, 20]}  # fmt: skip
+        created = c.post("/experiments", json=body, headers=AUTH)
+        assert created.status_code == 201, created.text
+        experiment = _progress(server, created.json()["id"])[-1]["experiment"]
+        config = experiment["config"]
+        assert config["grasp_mode"] == {"name": "force-cap", "closing_speed_mm_s": 4.0}
+        assert config["force_sensing"] == "proxy" and config["crush_force_n"] == [5.0, 20.0]
+        assert experiment["crushed"] == 0 and experiment["crushed_rate"] == 0.0
+        capped = c.get("/experiments", params={"grasp_mode": "force-cap"}).json()["items"]
+        assert [e["id"] for e in capped] == [experiment["id"]]
+        episodes = c.get(
+            f"/experiments/{experiment['id']}/episodes", params={"crushed": "false"}
+        ).json()
+        assert episodes["total"] == 2
+        assert all(5 <= e["crush_force_n"] <= 20 and e["crushed"] == 0 for e in episodes["items"])
+        crushed = c.get(f"/experiments/{experiment['id']}/episodes", params={"crushed": "true"})
+        assert crushed.json()["total"] == 0

@@ -10,6 +10,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from controllers.grasp_modes import GRASP_MODES
 from harness.server_process import ServerProcess
 
 pytestmark = pytest.mark.slow
@@ -34,8 +35,21 @@ def test_experiment_page_maps_outcomes_and_replays_a_failure(
         page.fill("input[name=episodes]", "4")
         page.fill("input[name=max_time_s]", "26")
         page.fill("input[name=workers]", "2")
+        expect(page.locator("#grasp-mode option")).to_have_count(len(GRASP_MODES))
+        page.select_option("#force-sensing", "proxy")
+        page.fill("input[name=yield_force_n]", "900")
         page.click("#start")
         expect(page.locator("#experiment-status")).to_have_text("finished", timeout=180_000)
+        expect(page.locator("#experiment-settings")).to_contain_text(
+            "mode original, proxy sensing, controller grasper ("
+        )
+        expect(page.locator("#experiment-settings")).to_contain_text("yield force 900 N")
+        page.select_option("#colour-by", "grasp_attempts")
+        expect(page.locator("#bed-map")).to_have_attribute("data-colour-by", "grasp_attempts")
+        page.select_option("#mode-filter", "force-cap")
+        expect(page.locator("#experiment-rows tr")).to_have_count(0)
+        page.select_option("#mode-filter", "")
+        expect(page.locator("#experiment-rows tr")).to_have_count(1)
         expect(page.locator("#bed-map")).to_have_attribute("data-points", "4")
         for name in ("mass", "size", "friction", "height"):
             bins = page.get_attribute(f"#bin-{name}", "data-bins")
@@ -56,5 +70,6 @@ def test_experiment_page_maps_outcomes_and_replays_a_failure(
         task = episode["task"]
         assert trial["config"]["task"]["object_position"] == task["object_position"]
         assert trial["config"]["task"]["seed"] == task["seed"]
+        assert trial["config"]["task"]["object"]["yield_force_n"] == 900
     finally:
         server.stop()
