@@ -2,8 +2,9 @@
 
 Public API (see docs/experiments.md):
 
-- ``ExperimentConfig`` (``from_dict`` validates; ``InvalidExperiment`` names the field);
-- ``ExperimentStore``: the experiments and their episodes in SQLite (migration 0005);
+- ``ExperimentConfig`` (``from_dict`` validates; ``InvalidExperiment`` names the field),
+  with its ``GraspSettings`` (grasp mode, force sensing, controller version, harm);
+- ``ExperimentStore``: the experiments and their episodes in SQLite (migrations 0005, 0006);
 - ``make_engine("local" | "ray", workers, address)``, ``create_experiment``,
   ``run_experiment`` (also a resume: it runs the episodes not yet stored),
   ``reopen_experiment``;
@@ -21,6 +22,7 @@ from experiments.errors import (
     ExperimentNotFound,
     InvalidExperiment,
 )
+from experiments.grasp_settings import GraspSettings
 from experiments.runner import (
     Progress,
     create_experiment,
@@ -38,6 +40,7 @@ __all__ = [
     "ExperimentNotFound",
     "ExperimentRow",
     "ExperimentStore",
+    "GraspSettings",
     "InvalidExperiment",
     "Progress",
     "create_experiment",
