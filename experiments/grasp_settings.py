@@ -153,9 +153,14 @@ class GraspSettings:
         """These settings with the controller's weights found and their sha256 fixed;
         ``InvalidExperiment`` if the version is unknown or its weights changed since."""
         try:
-            digest = sha256_of(resolve(self.controller))
-        except (ControllerError, OSError) as exc:
+            path = resolve(self.controller)
+        except ControllerError as exc:
             raise InvalidExperiment("controller", str(exc)) from None
+        try:
+            digest = sha256_of(path)
+        except OSError as exc:
+            why = exc.strerror or type(exc).__name__
+            raise InvalidExperiment("controller", f"cannot read {path}: {why}") from None
         if self.controller_sha256 not in (None, digest):
             raise InvalidExperiment(
                 "controller",

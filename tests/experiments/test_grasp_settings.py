@@ -90,7 +90,7 @@ def test_the_controller_is_resolved_and_its_sha256_pinned_and_checked(tmp_path: 
         InvalidExperiment, match=r"now have sha256 \w+, the experiment was made with 0000"
     ):
         changed.pinned()
-    with pytest.raises(InvalidExperiment, match="controller"):
+    with pytest.raises(InvalidExperiment, match=r"controller: cannot read .*missing\.npz: No such"):
         GraspSettings(controller=str(tmp_path / "missing.npz")).pinned()
 
 
