@@ -1,17 +1,20 @@
 """Experiment benchmarks: episodes per second per engine and worker count, Ray's overhead
 against the local engine, and what storing the episodes costs, in one command.
 
-    .venv/bin/python -m bench.experiments --n 1000      # 30-40 min on 2 loaded cores
+    .venv/bin/python -m bench.experiments --n 1000      # about 90 min on 2 loaded cores
 
-Every run is a real experiment (``run_experiment`` into a fresh SQLite file) of the same
-episodes (seed 0, default ranges and grasp settings, 120 s limit), so the runs differ
-only in how they are executed. ``local x2`` and ``ray x2`` run back to back (in
-``--order``), then ``local x1``; the load average of this machine is printed before and
-after each, as other work on it slows the runs. Ray's wall time includes starting and
-stopping its private local instance; its start-up is also reported on its own. The
-storage share is the time spent in ``ExperimentStore.add_episode`` over the wall time.
-The cluster projection assumes what the two runs show: episodes are independent, so a
-cluster runs about (CPUs x one worker's rate x Ray's efficiency here) episodes a second.
+Every run is a real experiment (``run_experiment`` into a fresh SQLite file) with the
+default ranges and grasp settings and a 120 s limit. First the scaling pair: ``local x1``
+and ``local x2`` on the same ``--scaling-n`` episodes (seed 1000). Then the engines side
+by side: the ``--n`` episodes in blocks of ``--block`` (block b: its own experiment, seed
+b), each block run by ``local x2`` and then by ``ray x2``, so that both engines run the
+same episodes under the same load (this machine is shared; the load average is printed
+per run). A running total follows every block, so a run cut short still compares the
+engines on equal work. Each run's wall time includes starting its workers (Ray: its
+private local instance, also reported on its own). The storage share is the time spent
+in ``ExperimentStore.add_episode`` over the wall time. The cluster projection assumes
+what the runs show: episodes are independent, so a cluster of C CPUs runs about
+C x (one worker's rate here) x (Ray's efficiency here) episodes a second.
 """
 
 from __future__ import annotations
@@ -76,39 +79,53 @@ def _print_run(r: dict[str, Any]) -> None:
     )
 
 
+def _ratio_line(total: dict[str, dict[str, float]]) -> str:
+    local, ray = total["local x2"], total["ray x2"]
+    ratio = ray["wall_s"] / local["wall_s"]
+    steady = (ray["wall_s"] - ray["startup_s"]) / local["wall_s"]
+    return (
+        f"after {int(local['episodes'])} episodes each: local x2 {local['wall_s']:.0f} s,"
+        f" ray x2 {ray['wall_s']:.0f} s (start-up {ray['startup_s']:.0f} s);"
+        f" ray / local {ratio:.3f} (overhead {100 * (ratio - 1):+.1f} %), without Ray's"
+        f" start-up {steady:.3f}; writes {100 * local['write_s'] / local['wall_s']:.3f} % /"
+        f" {100 * ray['write_s'] / ray['wall_s']:.3f} % of wall"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--n", type=int, default=1000, help="episodes per run")
-    parser.add_argument(
-        "--order", choices=("local-first", "ray-first"), default="local-first",
-        help="which of local x2 / ray x2 runs first",
-    )  # fmt: skip
-    parser.add_argument("--skip-single", action="store_true", help="leave out local x1")
+    parser.add_argument("--n", type=int, default=1000, help="episodes per engine")
+    parser.add_argument("--block", type=int, default=250, help="episodes per interleaved block")
+    parser.add_argument("--scaling-n", type=int, default=50, help="episodes of the 1 vs 2 pair")
     args = parser.parse_args()
-    config = ExperimentConfig.from_dict({"episodes": args.n, "seed": 0})
-    pair = [("local", 2), ("ray", 2)]
-    if args.order == "ray-first":
-        pair.reverse()
-    print(f"{args.n} episodes per run, {os.cpu_count()} CPUs, started {time.ctime()}")
-    runs: dict[str, dict[str, Any]] = {}
-    for name, workers in [*pair, *([] if args.skip_single else [("local", 1)])]:
-        r = _run(config, name, workers)
-        runs[r["name"]] = r
+    print(f"{args.n} episodes per engine in blocks of {args.block}, {os.cpu_count()} CPUs,"
+          f" started {time.ctime()}")  # fmt: skip
+    scaling = ExperimentConfig.from_dict({"episodes": args.scaling_n, "seed": 1000})
+    one, two = _run(scaling, "local", 1), _run(scaling, "local", 2)
+    for r in (one, two):
         _print_run(r)
-    local2, ray2 = runs["local x2"], runs["ray x2"]
-    ratio = ray2["wall_s"] / local2["wall_s"]
-    steady = (ray2["wall_s"] - (ray2["startup_s"] or 0.0)) / local2["wall_s"]
-    print(f"ray x2 / local x2 wall: {ratio:.3f} (overhead {100 * (ratio - 1):+.1f} %);"
-          f" without Ray's start-up {steady:.3f} ({100 * (steady - 1):+.1f} %)")  # fmt: skip
-    if "local x1" in runs:
-        rate1 = runs["local x1"]["episodes"] / runs["local x1"]["wall_s"]
-        rate2 = local2["episodes"] / local2["wall_s"]
-        print(f"scaling local 1 -> 2 workers: {rate1:.3f} -> {rate2:.3f} episodes/s"
-              f" = {rate2 / rate1:.2f}x (ideal 2x on 2 idle cores)")  # fmt: skip
-        for cpus in CLUSTER_CPUS:
-            print(f"projection: {cpus} CPUs at one worker's rate here x Ray's efficiency"
-                  f" {1 / steady:.2f}: {cpus * rate1 / steady:.1f} episodes/s,"
-                  f" 10000 episodes in {10000 * steady / (cpus * rate1) / 60:.1f} min")  # fmt: skip
+    rate1, rate2 = one["episodes"] / one["wall_s"], two["episodes"] / two["wall_s"]
+    print(f"scaling local 1 -> 2 workers: {rate1:.3f} -> {rate2:.3f} episodes/s"
+          f" = {rate2 / rate1:.2f}x (ideal 2x on 2 idle cores)")  # fmt: skip
+    keys = ("wall_s", "episodes", "write_s", "startup_s")
+    total = {name: dict.fromkeys(keys, 0.0) for name in ("local x2", "ray x2")}
+    for b, first in enumerate(range(0, args.n, args.block)):
+        config = ExperimentConfig.from_dict(
+            {"episodes": min(args.block, args.n - first), "seed": b}
+        )
+        for engine in ("local", "ray"):
+            r = _run(config, engine, 2)
+            _print_run(r)
+            for key in keys:
+                total[r["name"]][key] += r[key] or 0.0
+        print(_ratio_line(total), flush=True)
+    ray = total["ray x2"]
+    efficiency = total["local x2"]["wall_s"] / (ray["wall_s"] - ray["startup_s"])
+    for cpus in CLUSTER_CPUS:
+        rate = cpus * rate1 * efficiency
+        print(f"projection: {cpus} CPUs x {rate1:.3f} episodes/s x Ray's efficiency"
+              f" {efficiency:.2f} = {rate:.1f} episodes/s, 10000 episodes in"
+              f" {10000 / rate / 60:.1f} min")  # fmt: skip
     print(f"finished {time.ctime()}")
 
 
