@@ -53,13 +53,14 @@ function canvas2d(canvas) {
 function drawBedMap(episodes) {
   const canvas = $("bed-map");
   const { ctx, w, h } = canvas2d(canvas);
-  const side = Math.min(w, h) - 30, x0 = (w - side) / 2, y0 = 20;
+  const side = Math.min(w, h - 14) - 30, x0 = (w - side) / 2, y0 = 34;
   const px = (x) => x0 + ((x + BED_HALF_M) / (2 * BED_HALF_M)) * side;
   const py = (y) => y0 + ((BED_HALF_M - y) / (2 * BED_HALF_M)) * side;
   const colouring = COLOURINGS[state.colourBy];
   const deepest = Math.max(0, ...episodes.map((e) => e.deformation_mm || 0));
   ctx.strokeStyle = "#90a4ae"; ctx.strokeRect(x0, y0, side, side);
-  ctx.fillStyle = "#1d1d1f"; ctx.fillText(`bed (510 x 510 mm): object start -> target; ${colouring.legend}`, x0, 14);
+  ctx.fillStyle = "#1d1d1f"; ctx.fillText("bed (510 x 510 mm): object start -> target", x0, 14);
+  ctx.fillText(colouring.legend, x0, 28);
   for (const e of episodes) {
     const colour = colouring.colour(e, deepest);
     ctx.strokeStyle = colour; ctx.globalAlpha = 0.35;
