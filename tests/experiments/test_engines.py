@@ -83,8 +83,23 @@ def test_abort_keeps_finished_episodes_and_resume_runs_the_rest(
     ]
 
 
+def _descends_from_this_process(pid: int) -> bool:
+    """Whether ``pid`` is a descendant of this process (Ray's workers are its raylet's
+    children), so that the test never touches another Ray instance on the machine."""
+    while pid > 1:
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except OSError:
+            return False
+        pid = int(stat.rsplit(")", 1)[1].split()[1])
+        if pid == os.getpid():
+            return True
+    return False
+
+
 def _kill_first_running_ray_task(name: str, killed: list[int], deadline_s: float) -> None:
-    """SIGKILL the first worker process whose title shows it running ``name``."""
+    """SIGKILL the first of this test's worker processes whose title shows it running
+    ``name``."""
     end = time.monotonic() + deadline_s
     while time.monotonic() < end and not killed:
         for pid in filter(str.isdigit, os.listdir("/proc")):
@@ -92,7 +107,9 @@ def _kill_first_running_ray_task(name: str, killed: list[int], deadline_s: float
                 cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
             except OSError:
                 continue
-            if cmdline.startswith(f"ray::{name}".encode()):
+            if cmdline.startswith(f"ray::{name}".encode()) and _descends_from_this_process(
+                int(pid)
+            ):
                 os.kill(int(pid), signal.SIGKILL)
                 killed.append(int(pid))
                 return
