@@ -156,10 +156,12 @@ class GraspSettings:
             path = resolve(self.controller)
         except ControllerError as exc:
             raise InvalidExperiment("controller", str(exc)) from None
+        except ValueError as exc:  # a name the file system refuses (a NUL byte)
+            raise InvalidExperiment("controller", f"not a usable name: {exc}") from None
         try:
             digest = sha256_of(path)
-        except OSError as exc:
-            why = exc.strerror or type(exc).__name__
+        except (OSError, ValueError) as exc:
+            why = getattr(exc, "strerror", None) or str(exc)
             raise InvalidExperiment("controller", f"cannot read {path}: {why}") from None
         if self.controller_sha256 not in (None, digest):
             raise InvalidExperiment(

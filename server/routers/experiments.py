@@ -165,12 +165,22 @@ async def experiment_options() -> ExperimentOptions:
     )
 
 
+def _check_version_name(controller: Any) -> None:
+    """Over HTTP a controller is a version installed here, never a path on the server."""
+    name = controller.get("name") if isinstance(controller, dict) else controller
+    if isinstance(name, str) and (name.endswith(".npz") or "/" in name or "\\" in name):
+        raise InvalidExperimentRequest(
+            "controller", f"must be a version name (GET /experiments/options), got {name!r}"
+        )
+
+
 @router.post("/experiments", status_code=201, dependencies=MUTATION, responses=RESPONSES)
 async def create_experiment(body: ExperimentRequest, request: Request) -> ExperimentOut:
     """Start an experiment in the background (one at a time); its episodes are stored as
     they finish."""
     runs = _runs(request.app)
     spec = body.model_dump(exclude={"engine", "workers", "address"})
+    _check_version_name(spec["controller"])
     try:
         config = ExperimentConfig.from_dict(spec)
         engine = runs.engine(body.engine, body.workers, body.address)

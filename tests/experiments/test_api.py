@@ -125,6 +125,8 @@ def test_abort_mid_run_keeps_what_finished_and_resume_completes(server: ServerPr
         ),
         ({"episodes": 5, "force_sensing": "optical"}, "force_sensing"),
         ({"episodes": 5, "controller": "nosuch"}, "controller"),
+        ({"episodes": 5, "controller": "/etc/passwd"}, "controller"),
+        ({"episodes": 5, "controller": {"name": "a\u0000b"}}, "controller"),
         ({"episodes": 5, "crush_force_n": [20, 5]}, "crush_force_n"),
         ({"episodes": 5, "yield_force_n": 0}, "yield_force_n"),
     ],
