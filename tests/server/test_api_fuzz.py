@@ -56,6 +56,7 @@ def test_no_operation_answers_with_a_server_error(tmp_path: Path) -> None:
                     "/controller/network",
                     "/viewer",
                     "/calibrations/active",
+                    "/experiments/options",
                 )
     finally:
         server.stop()
