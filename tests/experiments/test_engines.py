@@ -8,11 +8,14 @@ import os
 import signal
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from controllers.grasp_modes import GraspMode
+from controllers.weights_io import DEFAULT_WEIGHTS, sha256_of
 from experiments import (
     ExperimentConfig,
     ExperimentStore,
@@ -22,6 +25,7 @@ from experiments import (
     run_experiment,
 )
 from experiments.jobs import jobs_for
+from sim.sweep import run_seed_episode
 
 CONFIG = {"episodes": 3, "seed": 4, "max_time_s": 40.0}
 DETERMINED = ("index", "seed", "task", "outcome", "reason", "sim_time_s", "max_jaw_force_n",
@@ -79,8 +83,23 @@ def test_abort_keeps_finished_episodes_and_resume_runs_the_rest(
     ]
 
 
+def _descends_from_this_process(pid: int) -> bool:
+    """Whether ``pid`` is a descendant of this process (Ray's workers are its raylet's
+    children), so that the test never touches another Ray instance on the machine."""
+    while pid > 1:
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except OSError:
+            return False
+        pid = int(stat.rsplit(")", 1)[1].split()[1])
+        if pid == os.getpid():
+            return True
+    return False
+
+
 def _kill_first_running_ray_task(name: str, killed: list[int], deadline_s: float) -> None:
-    """SIGKILL the first worker process whose title shows it running ``name``."""
+    """SIGKILL the first of this test's worker processes whose title shows it running
+    ``name``."""
     end = time.monotonic() + deadline_s
     while time.monotonic() < end and not killed:
         for pid in filter(str.isdigit, os.listdir("/proc")):
@@ -88,7 +107,9 @@ def _kill_first_running_ray_task(name: str, killed: list[int], deadline_s: float
                 cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
             except OSError:
                 continue
-            if cmdline.startswith(f"ray::{name}".encode()):
+            if cmdline.startswith(f"ray::{name}".encode()) and _descends_from_this_process(
+                int(pid)
+            ):
                 os.kill(int(pid), signal.SIGKILL)
                 killed.append(int(pid))
                 return
@@ -112,3 +133,37 @@ def test_ray_retries_an_episode_whose_worker_died(tmp_path: Path) -> None:
     episodes, _ = store.episodes(experiment_id)
     assert sorted(e["attempts"] for e in episodes) == [1, 2]
     assert all(e["outcome"] != "error" for e in episodes)
+
+
+@pytest.mark.slow
+def test_grasp_settings_reach_every_episode_and_resume_keeps_them(tmp_path: Path) -> None:
+    store = ExperimentStore(tmp_path / "log.sqlite")
+    config = ExperimentConfig.from_dict(
+        {**CONFIG, "episodes": 2, "grasp_mode": {"name": "force-cap", "closing_speed_mm_s": 3.0},
+         "force_sensing": "proxy", "crush_force_n": [1.0, 2.0], "yield_force_n": 3.0}
+    )  # fmt: skip
+    experiment_id = create_experiment(store, config, make_engine("local", 1))
+    row = run_experiment(
+        store, experiment_id, make_engine("local", 1),
+        should_stop=lambda: "stopped by the test" if store.counts(experiment_id)[0] else None,
+    )  # fmt: skip
+    assert row.status == "aborted" and row.done == 1
+    reopen_experiment(store, experiment_id)
+    row = run_experiment(store, experiment_id, make_engine("local", 1))
+    assert row.status == "finished" and row.done == 2 and row.crushed == 2
+    assert row.config.grasp == replace(config.grasp, controller_sha256=sha256_of(DEFAULT_WEIGHTS))
+    stored, _ = store.episodes(experiment_id)
+    for episode, seed in zip(stored, config.seeds(), strict=True):
+        crush, yield_force = config.grasp.harm_for(seed)
+        assert 1.0 <= (crush or 0) <= 2.0
+        direct = run_seed_episode(
+            seed, pneumatics=True, max_time_s=CONFIG["max_time_s"],
+            grasp_mode=GraspMode("force-cap", closing_speed_mm_s=3.0),
+            harm=(crush, yield_force), force_sensing="proxy",
+        )  # fmt: skip
+        assert episode["task"] == direct["task"]
+        assert (episode["crush_force_n"], episode["yield_force_n"]) == (crush, 3.0)
+        assert episode["crushed"] == 1 and episode["failure_cause"].startswith("crushed in phase")
+        assert (episode["reason"], episode["deformation_mm"], episode["grasp_attempts"]) == (
+            direct["reason"], direct["deformation_mm"], direct["grasp_attempts"],
+        )  # fmt: skip
