@@ -11,7 +11,9 @@ settings existed):
   ``{"name": ..., "sha256": ...}``; ``pinned()`` resolves it and fixes the weights'
   sha256, or checks that a stored one still matches;
 - ``crush_force_n``: ``[low, high]`` N, each episode's crush force drawn uniformly from it
-  (``harm_for``) by a generator of its own, so that the task draws do not change;
+  and its mass capped to what friction holds under it (``sim.sweep.fragile_object``, the
+  same fragile objects as ``grasper sim --sweep N --fragile``); the shape, size, friction
+  and positions of the tasks do not change;
 - ``yield_force_n``: N above which every object dents (4 N/mm).
 """
 
@@ -21,8 +23,6 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-import numpy as np
-
 from controllers.errors import ControllerError
 from controllers.grasp_modes import GRASP_MODES, GraspMode
 from controllers.versions import DEFAULT_VERSION, resolve
@@ -31,9 +31,9 @@ from experiments.errors import InvalidExperiment
 from sim.errors import TaskError
 from sim.objects import preset
 from sim.rig import FORCE_SENSING
+from sim.sweep import Harm
 
 GRASP_FIELDS = ("grasp_mode", "force_sensing", "controller", "crush_force_n", "yield_force_n")
-CRUSH_STREAM = 0x63727368
 """Second word of the seed of an episode's crush-force draw (its first is the task seed)."""
 MODE_PARAMETERS = tuple(f.name for f in fields(GraspMode) if f.name != "name")
 
@@ -171,10 +171,10 @@ class GraspSettings:
             )
         return replace(self, controller_sha256=digest)
 
-    def harm_for(self, seed: int) -> tuple[float | None, float | None]:
-        """(crush force, yield force) of the episode whose task seed is ``seed``."""
-        crush = None
-        if self.crush_force_n is not None:
-            rng = np.random.default_rng([seed, CRUSH_STREAM])
-            crush = float(rng.uniform(*self.crush_force_n))
+    @property
+    def harm(self) -> Harm:
+        """(crush force or its range, yield force) of every task (``sim.sweep.random_task``)."""
+        crush = self.crush_force_n
+        if crush is not None and crush[0] == crush[1]:
+            return crush[0], self.yield_force_n
         return crush, self.yield_force_n

@@ -79,7 +79,7 @@ def run_job(job: EpisodeJob) -> dict[str, Any]:
         max_time_s=job.max_time_s,
         stop=_STOP,
         grasp_mode=grasp.mode,
-        harm=grasp.harm_for(job.seed),
+        harm=grasp.harm,
         force_sensing=cast("ForceSensing", grasp.force_sensing),
         controller_version=grasp.controller,
     )
@@ -95,7 +95,7 @@ def run_job(job: EpisodeJob) -> dict[str, Any]:
 
 def error_record(job: EpisodeJob, message: str) -> dict[str, Any]:
     """The record of an episode that raised instead of finishing (kept, outcome ``error``)."""
-    harm = job.grasp.harm_for(job.seed)
+    harm = job.grasp.harm
     task = random_task(job.seed, job.ranges, pneumatics=job.pneumatics, harm=harm)
     return {
         "index": job.index,

@@ -76,7 +76,7 @@ def run_sweep(
     grasp = GraspSettings(
         mode=GraspMode() if grasp_mode is None else grasp_mode,
         force_sensing=force_sensing,
-        crush_force_n=None if crush is None else (crush, crush),
+        crush_force_n=crush if isinstance(crush, tuple) or crush is None else (crush, crush),
         yield_force_n=yield_force,
     )
     config = replace(ExperimentConfig.from_dict({"episodes": n, "seed": seed}), grasp=grasp)

@@ -16,7 +16,7 @@ from experiments import ExperimentConfig, InvalidExperiment
 from experiments.errors import WorkerMismatch
 from experiments.grasp_settings import GraspSettings
 from experiments.jobs import jobs_for, run_job
-from sim.sweep import random_task
+from sim.sweep import holdable_mass_kg, random_task
 
 
 def _refused(data: dict[str, Any]) -> InvalidExperiment:
@@ -94,19 +94,21 @@ def test_the_controller_is_resolved_and_its_sha256_pinned_and_checked(tmp_path: 
         GraspSettings(controller=str(tmp_path / "missing.npz")).pinned()
 
 
-def test_crush_forces_are_drawn_per_episode_without_changing_the_tasks() -> None:
+def test_crush_forces_are_drawn_per_task_with_a_mass_friction_can_hold() -> None:
     config = ExperimentConfig.from_dict({"episodes": 50, "seed": 2, "crush_force_n": [5, 20]})
-    harms = [config.grasp.harm_for(s) for s in config.seeds()]
-    assert all(5.0 <= c <= 20.0 and y is None for c, y in harms if c is not None)
-    assert len({c for c, _ in harms}) == 50
-    assert harms == [config.grasp.harm_for(s) for s in config.seeds()]
-    seed = config.seeds()[0]
-    fragile, plain = random_task(seed, harm=harms[0]), random_task(seed)
-    assert fragile.object.crush_force_n == harms[0][0]
-    assert replace(fragile.object, crush_force_n=None) == plain.object
-    assert fragile.object_position == plain.object_position
+    assert config.grasp.harm == ((5.0, 20.0), None)
+    tasks = [(random_task(s, harm=config.grasp.harm), random_task(s)) for s in config.seeds()]
+    crushes = [fragile.object.crush_force_n for fragile, _ in tasks]
+    assert all(c is not None and 5.0 <= c <= 20.0 for c in crushes) and len(set(crushes)) == 50
+    for fragile, plain in tasks:
+        obj = fragile.object
+        assert obj.crush_force_n is not None
+        assert obj.mass_kg <= max(0.05, holdable_mass_kg(obj.crush_force_n, obj.friction)) + 1e-9
+        assert (obj.shape, obj.size, obj.friction) == (plain.object.shape, plain.object.size,
+                                                       plain.object.friction)  # fmt: skip
+        assert fragile.object_position == plain.object_position
     fixed = ExperimentConfig.from_dict({"episodes": 1, "crush_force_n": 12, "yield_force_n": 8})
-    assert fixed.grasp.harm_for(seed) == (12.0, 8.0)
+    assert fixed.grasp.harm == (12.0, 8.0)
 
 
 def test_a_worker_with_other_weights_refuses_to_record_the_episode() -> None:
