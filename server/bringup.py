@@ -14,7 +14,6 @@ before the next trial, so a trial never starts from a bring-up's pressures.
 
 from __future__ import annotations
 
-import concurrent.futures
 import contextlib
 import itertools
 from dataclasses import dataclass
@@ -25,8 +24,8 @@ from devices.hardware_rig import HardwareRig
 from devices.regulator.driver import Pressures, SentFrame
 from devices.regulator.protocol import Port
 from server.errors import BringupFailed, BringupRefused, ServerError
+from server.rig_jobs import JobContext, ResultJob
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 from sim.task import TaskSpec
 
 Vec3 = tuple[float, float, float]
@@ -51,12 +50,12 @@ class Control:
     psig: float = 0.0
 
 
-class BringupJob:
+class BringupJob(ResultJob):
     """One control on one rig; ``result`` gets the outcome dict or a ``ServerError``."""
 
     def __init__(self, control: Control) -> None:
+        super().__init__()
         self.control = control
-        self.result: concurrent.futures.Future[dict[str, Any]] = concurrent.futures.Future()
 
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
         """Run the control; the result is set once the rig is released (the job's end)."""

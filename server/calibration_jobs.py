@@ -30,8 +30,8 @@ from calibration.profiles import analyse_muscle
 from devices.errors import DeviceError
 from devices.rig import Command, Observation, Rig
 from server.calibration_store import CalibrationSource, CalibrationStore
+from server.rig_jobs import JobContext
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 from sim.geometry import DEFAULT_GEOMETRY
 from sim.task import TaskSpec
 

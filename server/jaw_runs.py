@@ -19,8 +19,8 @@ from typing import Any
 from calibration.errors import CalibrationError
 from calibration.profiles import analyse_jaw
 from server.calibration_store import CalibrationSource, CalibrationStore
+from server.rig_jobs import JobContext
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 from sim.jaw_probe import JawProbe, ProbePlan, Reading
 
 

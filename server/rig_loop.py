@@ -1,9 +1,9 @@
-"""A rig's own thread and event loop.
+"""A rig's event loop on a thread of its own, in the rig's process.
 
 Rigs are async objects bound to the loop they were opened on (serial transports, the
-simulation's stepping). Each rig session runs them on a dedicated loop in its own thread,
-so the HTTP server's load never sits between a control step and its deadline, and a CPU
-bound simulation step never stalls the API.
+simulation's stepping). The rig process (``server.rig_process``) runs them on this loop
+while its main thread reads the server's commands, so an e-stop reaches the loop while a
+job runs.
 """
 
 from __future__ import annotations
@@ -21,12 +21,17 @@ log = logging.getLogger(__name__)
 
 
 RIG_THREAD_NICE = -10
-"""Scheduling priority of rig threads: a woken control loop must not wait behind the API's
-threads and the load generators of a busy machine. Lowering the nice value needs
+"""Scheduling priority of rig threads: a woken control loop must not wait behind the
+server and the load generators of a busy machine. Lowering the nice value needs
 CAP_SYS_NICE; without it the thread keeps the default priority (logged once)."""
+GIL_SWITCH_INTERVAL_S = 0.001
+"""A rig thread waiting for the GIL waits up to the switch interval (5 ms by default)
+behind its process's other threads (the outbox, the command reader): 1 ms keeps that out
+of the control loop's deadline error."""
 
 
-def _raise_priority() -> None:
+def raise_priority() -> None:
+    """Lower the calling thread's nice value (threads it starts afterwards inherit it)."""
     try:
         os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), RIG_THREAD_NICE)
     except (PermissionError, OSError) as exc:
@@ -40,7 +45,7 @@ class RigLoop:
         self._thread.start()
 
     def _run(self) -> None:
-        _raise_priority()
+        raise_priority()
         asyncio.set_event_loop(self.loop)
         self.loop.run_forever()
         pending = [t for t in asyncio.all_tasks(self.loop) if not t.done()]

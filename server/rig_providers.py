@@ -2,7 +2,7 @@
 
 - ``sim``: a fresh ``sim.SimRig`` per trial, built for that trial's task (its scene holds
   the object), closed after the trial.
-- ``virtual``: per trial, the virtual firmwares on pseudo-terminals in this process
+- ``virtual``: per trial, the virtual firmwares on pseudo-terminals in the rig's process
   (``devices.virtual_hardware.VirtualHardware``) acting on a ``sim.virtual_world.SimWorld`` of the
   trial's task, and a ``HardwareRig`` opened on their ports: every byte of the hardware
   path runs against physics.
@@ -23,7 +23,7 @@ from devices.marlin.virtual import VirtualMarlinSettings
 from devices.rig import Rig, RigDescription
 from devices.virtual_hardware import VirtualHardware
 from server.calibration_store import CalibrationSource, CalibrationStore, paper_calibrations
-from server.settings import ServerSettings
+from server.rig_protocol import RigSpec
 from sim.rig import ForceSensing, SimRig
 from sim.task import TaskSpec
 from sim.virtual_world import SimWorld
@@ -240,13 +240,14 @@ class HardwareProvider:
         await self.rig.close()
 
 
-def build_provider(kind: str, settings: ServerSettings) -> RigProvider:
-    active = CalibrationStore(settings.db).active_calibrations
-    if kind == "sim":
+def build_provider(spec: RigSpec) -> RigProvider:
+    """The provider of ``spec.kind``, built in its rig process."""
+    active = CalibrationStore(spec.db).active_calibrations
+    if spec.kind == "sim":
         return SimProvider(active)
-    if kind == "virtual":
+    if spec.kind == "virtual":
         return VirtualProvider(calibrations=active)
-    if kind == "hardware":
-        assert settings.gantry_port and settings.regulator_port  # checked by the settings
-        return HardwareProvider(settings.gantry_port, settings.regulator_port, active)
-    raise ValueError(f"unknown rig kind {kind!r}")
+    if spec.kind == "hardware":
+        assert spec.gantry_port and spec.regulator_port  # checked by the settings
+        return HardwareProvider(spec.gantry_port, spec.regulator_port, active)
+    raise ValueError(f"unknown rig kind {spec.kind!r}")

@@ -1,17 +1,20 @@
-"""One rig under supervision: its thread, its jobs (one at a time, FIFO queue), e-stop.
+"""One rig under supervision: its process, its jobs (one at a time, FIFO queue), e-stop.
 
-A job is anything that needs the rig exclusively (``RigJob``): a trial today, and the
-calibration runs of the calibration issue tomorrow, which are admitted, queued, aborted
-and e-stopped exactly like trials.
+A job is anything that needs the rig exclusively (``server.rig_jobs``): a trial, a
+calibration run, a bring-up control, a reconnect. They are admitted, queued, aborted and
+e-stopped here, in the server, and run in the rig's own process (``server.rig_link``,
+``server.rig_process``), which reports their steps and ends back.
 
-State changes happen under ``_lock`` because the API (server loop) and the control loop
-(rig thread) both touch them. A trial is admitted or refused synchronously, before its
-row is written, so a refused request leaves nothing behind.
+State changes happen under ``_lock`` because the API (server loop) and the link's reader
+thread both touch them. A trial is admitted or refused synchronously, before its row is
+written, so a refused request leaves nothing behind.
 
 Every wait on the rig is bounded, so that neither the e-stop's reply nor the server's
-shutdown waits on a hung device: making the rig safe gets ``MAKE_SAFE_WAIT_S``, the end of
-the running trial ``ESTOP_TRIAL_WAIT_S`` (e-stop; the trial still ends by itself, aborted,
-within its own step deadline) or ``SHUTDOWN_WAIT_S`` (shutdown).
+shutdown waits on a hung device or process: making the rig safe gets
+``MAKE_SAFE_WAIT_S``, the end of the running job ``ESTOP_TRIAL_WAIT_S`` (e-stop; the job
+still ends by itself, aborted, within its own step deadline) or ``SHUTDOWN_WAIT_S``. A rig
+process that dies or hangs fails its running job with a reason naming it; ``reopen``
+starts a new one.
 """
 
 from __future__ import annotations
@@ -22,116 +25,158 @@ import logging
 import threading
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Protocol, TypeVar
+from typing import Any
 
-from devices.errors import DeviceError
-from devices.hardware_rig import HardwareRig
 from devices.rig import RigDescription
+from server import rig_protocol as p
 from server.errors import RigBusy, RigUnavailable
-from server.rig_loop import RigLoop
-from server.rig_providers import RigProvider
-from server.trial_store import TrialStore
+from server.rig_jobs import RECONNECT_JOB_ID, MirroredJob, ReconnectJob, ResultJob, RigJob
+from server.rig_link import RigLink
+from server.trial_sink import TrialSink
 
-T = TypeVar("T")
 log = logging.getLogger(__name__)
 
-MAKE_SAFE_WAIT_S = 3.0
-ESTOP_TRIAL_WAIT_S = 3.0
-SHUTDOWN_WAIT_S = 5.0
 
-
-async def _bounded(future: asyncio.Future[T], timeout_s: float) -> bool:
+async def _bounded(future: concurrent.futures.Future[Any], timeout_s: float) -> bool:
     """Wait up to ``timeout_s`` for ``future`` (never cancelling it); True when it is done."""
-    done, _ = await asyncio.wait({future}, timeout=timeout_s)
+    done, _ = await asyncio.wait({asyncio.wrap_future(future)}, timeout=timeout_s)
     return bool(done)
-
-
-@dataclass(frozen=True, slots=True)
-class JobContext:
-    """What a running job sees of its supervision: its id and its abort request."""
-
-    job_id: int
-    abort_event: threading.Event
-    """Set by abort, e-stop and shutdown, from any thread; the job checks it every step."""
-    _trial: ScheduledJob
-
-    @property
-    def abort_outcome(self) -> tuple[str, str] | None:
-        """``(final status, reason)`` requested by abort / e-stop / shutdown, if any."""
-        t = self._trial
-        return None if t.abort_reason is None else (t.abort_status, t.abort_reason)
-
-
-class RigJob(Protocol):
-    async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
-        """Run on the rig's loop; record its own outcome; never raise for rig faults."""
-
-
-RECONNECT_JOB_ID = 0
-"""The session id of a reconnect (trials are positive, calibration runs negative)."""
-
-
-class ReconnectJob:
-    """Reopen a persistent rig (after a fault, or a failed start-up) as a job of its session,
-    so that it never overlaps a trial; ``result`` tells the caller how it went."""
-
-    def __init__(self) -> None:
-        self.result: concurrent.futures.Future[None] = concurrent.futures.Future()
-
-    async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
-        try:
-            await provider.open()
-        except (DeviceError, OSError) as exc:
-            self.result.set_exception(exc)
-        else:
-            self.result.set_result(None)
 
 
 @dataclass(eq=False)
 class ScheduledJob:
     trial_id: int
     job: RigJob
-    abort_event: threading.Event = field(default_factory=threading.Event)
-    abort_reason: str | None = None
-    abort_status: str = "aborted"
     done: concurrent.futures.Future[None] = field(default_factory=concurrent.futures.Future)
 
 
 class RigSession:
-    def __init__(self, provider: RigProvider, store: TrialStore) -> None:
-        self.provider = provider
-        self.kind = provider.kind
-        self.store = store
-        self.loop = RigLoop(self.kind)
+    def __init__(self, spec: p.RigSpec, sink: TrialSink) -> None:
+        self.spec = spec
+        self.kind = spec.kind
+        self.sink = sink
+        self.store = sink.store
         self.last_error: str | None = None
+        self._link: RigLink | None = None
+        self._snapshot: p.RigSnapshot | None = None
+        self._exit_reason: str | None = None
+        self._told_log_failure: str | None = None
         self._lock = threading.Lock()
         self._active: ScheduledJob | None = None
         self._queue: deque[ScheduledJob] = deque()
         self._closing = False
+        self._reopening = False
+
+    # ------------------------------------------------------------------ what the API reads
+
+    @property
+    def status(self) -> p.RigSnapshot | None:
+        """The rig process's last snapshot (None before its first)."""
+        return self._snapshot
+
+    @property
+    def alive(self) -> bool:
+        return self._link is not None and self._link.alive
+
+    @property
+    def process_pid(self) -> int | None:
+        return self._link.pid if self.alive and self._link else None
 
     @property
     def description(self) -> RigDescription:
-        return self.provider.description
+        if self._snapshot is not None:
+            return self._snapshot.description
+        return RigDescription(kind=self.kind, name=f"{self.kind} rig (its process did not start)")  # type: ignore[arg-type]
+
+    @property
+    def persistent(self) -> bool:
+        return self._snapshot is not None and self._snapshot.persistent
 
     @property
     def connected(self) -> bool:
-        return self.provider.connected
+        return self.alive and self._snapshot is not None and self._snapshot.connected
 
     @property
     def failure(self) -> str | None:
-        """Why the live hardware rig went safe, until it is reconnected."""
-        rig = self.provider.current
-        error = rig.failure if isinstance(rig, HardwareRig) else None
-        return None if error is None else f"{type(error).__name__}: {error}"
+        """Why the rig went safe (or its process ended), until it is reconnected."""
+        if not self.alive:
+            return self._exit_reason
+        return None if self._snapshot is None else self._snapshot.failure
+
+    # ------------------------------------------------------------------ the rig's process
 
     async def start(self) -> None:
-        """Open a persistent rig (virtual, hardware); a failure is kept, not raised."""
+        """Start the rig's process and open its rig; a failure is kept, not raised."""
         try:
-            await self.loop.run(self.provider.open())
-            self.last_error = None
-        except (DeviceError, OSError) as exc:
-            self.last_error = f"{type(exc).__name__}: {exc}"
-            log.error("rig %s failed to connect: %s", self.kind, self.last_error)
+            await self.reopen()
+        except RigUnavailable as exc:
+            log.error("rig %s failed to connect: %s", self.kind, self.last_error or exc)
+
+    async def reopen(self) -> None:
+        """Start the rig process if it is not running, then (re)open its rig as a job of the
+        session; ``RigUnavailable`` names why not (also kept in ``last_error``)."""
+        self.admit(queue=False)
+        with self._lock:
+            if self._reopening:
+                raise RigBusy(f"rig {self.kind!r} is reconnecting; retry when it is done")
+            self._reopening = True
+        try:
+            if not self.alive:
+                link = RigLink(self.spec, self._on_message, self._on_exit)
+                self._snapshot = await asyncio.to_thread(link.start)
+                self._link, self._exit_reason = link, None
+            job = ReconnectJob()
+            self.enqueue(RECONNECT_JOB_ID, job)
+            await asyncio.wrap_future(job.result)
+        except Exception as exc:
+            self.last_error = str(exc) if isinstance(exc, RigUnavailable) else _named(exc)
+            why = f"rig {self.kind!r} did not reconnect: {self.last_error}"
+            raise RigUnavailable(why) from None
+        finally:
+            self._reopening = False
+        self.last_error = None
+
+    def _on_message(self, message: tuple[Any, ...]) -> None:
+        """A message of the rig process (the link's reader thread)."""
+        tag = message[0]
+        if tag == p.STATUS:
+            self._snapshot = message[1]
+        elif tag == p.DONE:
+            self._job_done(message[1], message[2], message[3])
+        elif tag == p.STATE:
+            active = self._active
+            if active and active.trial_id == message[1] and isinstance(active.job, MirroredJob):
+                active.job.mirror(message[2])
+        else:
+            self.sink.handle(message)
+            failure = self.sink.writer.failure
+            if tag == p.STEP and failure != self._told_log_failure and self._link:
+                self._told_log_failure = failure
+                self._link.send(p.LOG_FAILURE, failure)
+
+    def _on_exit(self, reason: str) -> None:
+        """The rig process died or hung: its jobs end, failed, with the reason."""
+        self._exit_reason = self.last_error = reason
+        with self._lock:
+            ended = ([self._active] if self._active else []) + list(self._queue)
+            self._active = None
+            self._queue.clear()
+        for job in ended:
+            self._lose(job, reason)
+        self.store.record_event(self.kind, "process_exit", None, reason)
+
+    def _lose(self, scheduled: ScheduledJob, reason: str, status: str = "failed") -> None:
+        job = scheduled.job
+        if scheduled.trial_id > 0:
+            self.sink.lost(scheduled.trial_id, reason, status)
+        if isinstance(job, ResultJob) and not job.result.done():
+            job.result.set_exception(RigUnavailable(reason))
+        if isinstance(job, MirroredJob):
+            job.lost(reason)
+        if not scheduled.done.done():
+            scheduled.done.set_result(None)
+
+    # ------------------------------------------------------------------------ the jobs
 
     def state(self) -> tuple[int | None, list[int]]:
         with self._lock:
@@ -139,49 +184,81 @@ class RigSession:
             return running, [t.trial_id for t in self._queue]
 
     def admit(self, queue: bool) -> None:
-        """Raise unless a new trial may be created now (runs at once, or queues)."""
+        """Raise unless a new job may be created now (runs at once, or queues)."""
+        if self._closing:
+            raise RigUnavailable(f"rig {self.kind!r} is shutting down")
+        if self._reopening:
+            raise RigBusy(f"rig {self.kind!r} is reconnecting; retry when it is done")
         with self._lock:
-            if self._closing:
-                raise RigUnavailable(f"rig {self.kind!r} is shutting down")
-            if (self._active or self._queue) and not queue:
-                busy = self._active or self._queue[0]
-                raise RigBusy(
-                    f"rig {self.kind!r} is running trial {busy.trial_id}; retry when it is"
-                    " done, or pass queue: true",
-                    running_trial_id=busy.trial_id,
-                )
+            busy = self._active or (self._queue[0] if self._queue else None)
+        if busy is not None and not queue:
+            raise RigBusy(
+                f"rig {self.kind!r} is running trial {busy.trial_id}; retry when it is"
+                " done, or pass queue: true",
+                running_trial_id=busy.trial_id,
+            )
 
     def enqueue(self, trial_id: int, job: RigJob) -> bool:
         """Start the job now if the rig is free (True) or queue it (False)."""
-        trial = ScheduledJob(trial_id, job)
+        scheduled = ScheduledJob(trial_id, job)
         with self._lock:
-            if self._active is None and not self._queue:
-                self._active = trial
-                start = True
+            start = self._active is None and not self._queue
+            if start:
+                self._active = scheduled
             else:
-                self._queue.append(trial)
-                start = False
+                self._queue.append(scheduled)
         if start:
-            self.loop.submit(self._run(trial))
+            self._send(scheduled)
         return start
 
-    async def _run(self, trial: ScheduledJob) -> None:
-        while True:
-            ctx = JobContext(trial.trial_id, trial.abort_event, trial)
-            try:
-                await trial.job.execute(self.provider, ctx)
-            except Exception:  # the runner records failures itself; never lose the loop
-                log.exception("trial %d crashed outside its runner", trial.trial_id)
-            finally:
-                trial.done.set_result(None)
-            with self._lock:
-                self._active = self._queue.popleft() if self._queue and not self._closing else None
-                if self._active is None:
-                    return
-                trial = self._active
+    def _send(self, scheduled: ScheduledJob) -> None:
+        job, job_id = scheduled.job, scheduled.trial_id
+        if isinstance(job, MirroredJob):
+            job.attach(lambda command, args: self._call(job_id, command, args))
+        try:
+            if self._link is None:
+                raise RigUnavailable(f"the {self.kind} rig process is not running")
+            self._link.send(p.RUN, job_id, job)
+        except RigUnavailable as exc:
+            why = str(exc)
+            self._job_ended(scheduled, lambda: self._lose(scheduled, why))
+
+    def _call(self, job_id: int, command: str, args: tuple[Any, ...]) -> Any:
+        """A command to the running copy of a mirrored job; its answer, or its error."""
+        if self._link is None:
+            raise RigUnavailable(f"the {self.kind} rig process is not running")
+        return self._link.request(p.CALL, job_id, command, args).result(p.MAKE_SAFE_WAIT_S)
+
+    def _job_done(self, job_id: int, value: Any, error: p.PackedError | None) -> None:
+        scheduled = self._active
+        if scheduled is None or scheduled.trial_id != job_id:
+            log.error("rig %s: job %d ended but was not running", self.kind, job_id)
+            return
+
+        def settle() -> None:
+            job = scheduled.job
+            if isinstance(job, ResultJob) and not job.result.done():
+                if error is not None:
+                    job.result.set_exception(p.unpack_error(error))
+                else:
+                    job.result.set_result(value)
+            scheduled.done.set_result(None)
+
+        self._job_ended(scheduled, settle)
+
+    def _job_ended(self, scheduled: ScheduledJob, settle: Any) -> None:
+        """Free the rig (the next queued job starts), then tell the job's waiters."""
+        with self._lock:
+            if self._active is scheduled:
+                queued = self._queue and not self._closing
+                self._active = self._queue.popleft() if queued else None
+            following = self._active if self._active is not scheduled else None
+        settle()
+        if following is not None:
+            self._send(following)
 
     def abort(self, trial_id: int, reason: str) -> concurrent.futures.Future[None] | None:
-        """Abort a queued or running trial; return the future of its end (None if not here)."""
+        """Abort a queued or running job; return the future of its end (None if not here)."""
         with self._lock:
             for queued in self._queue:
                 if queued.trial_id == trial_id:
@@ -192,14 +269,9 @@ class RigSession:
             active = self._active
             if active is None or active.trial_id != trial_id:
                 return None
-            self._signal_abort(active, reason)
-            return active.done
-
-    def _signal_abort(self, trial: ScheduledJob, reason: str, status: str = "aborted") -> None:
-        if trial.abort_reason is None:
-            trial.abort_reason = reason
-            trial.abort_status = status
-        trial.abort_event.set()
+        if self._link is not None and self.alive:
+            self._link.send(p.ABORT, trial_id, reason, "aborted")
+        return active.done
 
     async def estop(self, reason: str) -> tuple[list[int], str | None]:
         """Abort everything on this rig and make it safe now.
@@ -211,21 +283,17 @@ class RigSession:
             queued = list(self._queue)
             self._queue.clear()
             active = self._active
-            if active is not None:
-                self._signal_abort(active, reason)
         for trial in queued:
             self.store.finish(trial.trial_id, "aborted", reason, None)
             trial.done.set_result(None)
-        failure = await self._make_safe()
-        if active is not None and not await _bounded(
-            asyncio.wrap_future(active.done), ESTOP_TRIAL_WAIT_S
-        ):
+        failure = await self._make_safe(p.ESTOP, reason)
+        if active is not None and not await _bounded(active.done, p.ESTOP_TRIAL_WAIT_S):
             log.error(
                 "trial %d is still ending %.0f s after the e-stop",
                 active.trial_id,
-                ESTOP_TRIAL_WAIT_S,
+                p.ESTOP_TRIAL_WAIT_S,
             )
-        # Jobs that are not trials (calibration sweeps) have negative ids: no trial row.
+        # Jobs that are not trials (calibration, bring-up) have ids <= 0: no trial row.
         ids = [t.trial_id for t in queued] + ([active.trial_id] if active else [])
         ids = [i for i in ids if i > 0]
         detail = reason if failure is None else f"{reason}; making the rig safe failed: {failure}"
@@ -233,23 +301,24 @@ class RigSession:
         self.store.record_event(self.kind, "estop", trial_id, detail)
         return sorted(ids), failure
 
-    async def _make_safe(self) -> str | None:
-        """Run the provider's stop on the rig loop, bounded; return why it failed, if it did."""
-        safe = asyncio.wrap_future(self.loop.submit(self.provider.make_safe()))
+    async def _make_safe(self, tag: str, *args: Any) -> str | None:
+        """The rig process's stop (``ESTOP`` also aborts its job), bounded; why it failed."""
         failure: str | None = None
-        if not await _bounded(safe, MAKE_SAFE_WAIT_S):
-            failure = f"the rig did not confirm it was safe within {MAKE_SAFE_WAIT_S:.0f} s"
-        elif (exc := safe.exception()) is not None:
-            if not isinstance(exc, DeviceError | OSError):
-                raise exc
-            failure = f"{type(exc).__name__}: {exc}"
+        if self._link is None or not self.alive:
+            failure = f"its rig process is not running ({self._exit_reason or 'not started'})"
+        else:
+            safe = self._link.request(tag, *args)
+            if not await _bounded(safe, p.MAKE_SAFE_WAIT_S):
+                failure = f"the rig did not confirm it was safe within {p.MAKE_SAFE_WAIT_S:.0f} s"
+            elif (exc := safe.exception()) is not None:
+                failure = _named(exc)
         if failure is not None:
             self.last_error = failure
             log.error("e-stop of rig %s failed: %s", self.kind, failure)
         return failure
 
     async def close(self, reason: str) -> None:
-        """Stop the running trial (it ends ``interrupted``), make the rig safe, end the thread."""
+        """End the running job (``interrupted``), make the rig safe, end its process."""
         with self._lock:
             self._closing = True
             queued = list(self._queue)
@@ -257,18 +326,11 @@ class RigSession:
             active = self._active
         for trial in queued:
             self.store.finish(trial.trial_id, "interrupted", reason, None)
-        if active is not None:
-            self._signal_abort(active, reason, "interrupted")
-            if not await _bounded(asyncio.wrap_future(active.done), SHUTDOWN_WAIT_S):
-                log.error(
-                    "trial %d did not end within %.0f s of the shutdown",
-                    active.trial_id,
-                    SHUTDOWN_WAIT_S,
-                )
-                await self._make_safe()
-        closing = asyncio.wrap_future(self.loop.submit(self.provider.close()))
-        if not await _bounded(closing, SHUTDOWN_WAIT_S):
-            log.error("closing rig %s did not finish within %.0f s", self.kind, SHUTDOWN_WAIT_S)
-        elif (exc := closing.exception()) is not None:
-            log.error("closing rig %s: %s", self.kind, exc)
-        self.loop.stop(timeout=SHUTDOWN_WAIT_S)
+        if self._link is not None:
+            await asyncio.to_thread(self._link.close, reason)
+        if active is not None and not active.done.done():
+            self._lose(active, reason, "interrupted")
+
+
+def _named(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"

@@ -2,9 +2,10 @@
 
 ``Supervisor.start`` is what the app's lifespan runs: it takes the database's lock (one
 server per database), opens (and migrates) it, marks trials a dead process left running as
-``interrupted``, opens the rigs and the 3D view (always on loopback: it has no access
-control). ``stop`` interrupts a running trial, makes every rig safe, flushes the log and
-releases the lock. While the step log cannot be written, new trials are refused (503).
+``interrupted``, starts one process per rig (``rig_session``) and opens the 3D view
+(always on loopback: it has no access control). ``stop`` interrupts a running trial,
+makes every rig safe, ends the rig processes, flushes the log and releases the lock.
+While the step log cannot be written, new trials are refused (503).
 """
 
 from __future__ import annotations
@@ -12,28 +13,26 @@ from __future__ import annotations
 import asyncio
 import gc
 import logging
-import sys
 import threading
 import time
 from importlib import metadata
 
-from devices.errors import DeviceError
 from server.db_lock import DatabaseLock
 from server.errors import InvalidTrial, LogUnavailable, RigUnavailable, TrialNotFound
 from server.feeds import Feeds
 from server.models import TrialRequest
-from server.rig_providers import build_provider
-from server.rig_session import RECONNECT_JOB_ID, ReconnectJob, RigSession
+from server.rig_protocol import RigSpec
+from server.rig_session import RigSession
 from server.settings import ServerSettings
 from server.step_writer import StepWriter
-from server.trial_runner import TrialServices, prepare_trial
+from server.trial_runner import prepare_trial
+from server.trial_sink import TrialSink
 from server.trial_store import TrialRow, TrialStore
 from server.viewer import GantryViewer
 
 log = logging.getLogger(__name__)
 
 ABORT_WAIT_S = 15.0
-GIL_SWITCH_INTERVAL_S = 0.001
 VIEWER_HOST = "127.0.0.1"
 
 
@@ -64,24 +63,18 @@ class Supervisor:
         self.viewer: GantryViewer | None = None
         if settings.viewer:
             self.viewer = GantryViewer(VIEWER_HOST, settings.viewer_port)
-        self.services = TrialServices(
-            store=self.store,
-            writer=self.writer,
-            feeds=self.feeds,
-            viewer=self.viewer,
-            software_version=self.version,
-        )
+        self.sink = TrialSink(self.store, self.writer, self.feeds, self.viewer)
         self._admission = threading.Lock()
         self.sessions: dict[str, RigSession] = {
-            kind: RigSession(build_provider(kind, settings), self.store) for kind in settings.rigs
+            kind: RigSession(
+                RigSpec(kind, str(settings.db), settings.gantry_port, settings.regulator_port),
+                self.sink,
+            )
+            for kind in settings.rigs
         }
 
     @classmethod
     async def start(cls, settings: ServerSettings) -> Supervisor:
-        # A rig thread waiting for the GIL waits up to the switch interval (5 ms by
-        # default) behind the API's threads: 1 ms keeps that out of the control loop's
-        # deadline error. Process-wide, and this process is the server.
-        sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
         sup = cls(settings)
         if sup.interrupted_on_start:
             log.warning(
@@ -124,13 +117,13 @@ class Supervisor:
             raise LogUnavailable(
                 f"new trials are refused while their steps cannot be stored: {self.writer.failure}"
             )
-        if session.provider.persistent and not session.connected:
+        if not session.connected:
             why = session.last_error or session.failure or "not opened"
             raise RigUnavailable(
                 f"rig {request.rig!r} is not connected: {why}; once the fault is cleared,"
                 f" reconnect it with POST /rig/{request.rig}/reconnect"
             )
-        job = prepare_trial(request, session.description, self.services)
+        job = prepare_trial(request, session.description, self.version)
         with self._admission:
             session.admit(request.queue)
             row = self.store.create(request.rig, job.config)
@@ -141,18 +134,9 @@ class Supervisor:
         return trial
 
     async def reconnect(self, kind: str) -> None:
-        """Reopen a persistent rig while nothing runs on it; ``RigUnavailable`` names why not."""
-        session = self.session(kind)
-        job = ReconnectJob()
-        with self._admission:
-            session.admit(queue=False)
-            session.enqueue(RECONNECT_JOB_ID, job)
-        try:
-            await asyncio.wrap_future(job.result)
-        except (DeviceError, OSError) as exc:
-            session.last_error = f"{type(exc).__name__}: {exc}"
-            raise RigUnavailable(f"rig {kind!r} did not reconnect: {session.last_error}") from None
-        session.last_error = None
+        """Reopen a rig (a new rig process if its own ended) while nothing runs on it;
+        ``RigUnavailable`` names why not."""
+        await self.session(kind).reopen()
 
     def trial(self, trial_id: int) -> TrialRow:
         row = self.store.get(trial_id)

@@ -2,11 +2,13 @@
 
 ``prepare_trial`` runs in the request (no rig touched): it resolves the object, builds and
 validates the ``sim.task.TaskSpec`` against the rig's workspace and raises ``InvalidTrial``
-naming the field. ``TrialJob.execute`` runs on the rig's loop: it loads the controller,
-acquires the rig, records the full configuration, and drives ``sim.episode.run_episode``
-(the one step loop of the project) with the server's hooks: ``on_step`` logs (queued to
-the batched writer), broadcasts and updates the 3D view; ``pace`` is a ``DeadlinePacer``
-for real-time runs; ``stop`` is the abort event. The rig's clock is restarted when the
+naming the field. ``TrialJob.execute`` runs on the rig's loop, in the rig's process: it
+loads the controller, acquires the rig, records the full configuration, and drives
+``sim.episode.run_episode`` (the one step loop of the project) with the server's hooks:
+``on_step`` sends the step to the server (``server.trial_sink`` logs it through the
+batched writer, broadcasts it and updates the 3D view); ``pace`` is a ``DeadlinePacer``
+for real-time runs; ``stop`` is the abort event. The trial config's ``rig.process_pid``
+names the process that ran it. The rig's clock is restarted when the
 trial has its rig (``Rig.start_clock``): a hardware rig connected long before still logs
 the first step near t = 0, and the time limit counts from the trial's start.
 
@@ -17,8 +19,8 @@ When the user gives no start position (sim), the grasper starts at
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any, cast
@@ -28,16 +30,12 @@ from devices.errors import DeviceError
 from devices.hardware_rig import HardwareRig
 from devices.rig import Rig, RigDescription, Workspace
 from server.errors import InvalidTrial, LogUnavailable
-from server.feeds import Feeds
 from server.models import TrialRequest
 from server.pacing import DeadlinePacer
+from server.rig_jobs import JobContext, JobServices
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
-from server.step_writer import StepWriter
-from server.steps import STEP_COLUMNS, StepRow, to_message
+from server.steps import STEP_COLUMNS, StepRow
 from server.summary import SummaryBuilder
-from server.trial_store import TrialStore
-from server.viewer import GantryViewer
 from sim.episode import EpisodeController, EpisodeResult, StepRecord, run_episode
 from sim.errors import InvalidPosition, TaskError
 from sim.objects import PRESETS, ObjectSpec, preset
@@ -51,15 +49,6 @@ POSITION_FIELDS = ("object_position", "target_position", "start_position")
 
 def object_presets() -> dict[str, ObjectSpec]:
     return dict(PRESETS)
-
-
-@dataclass(frozen=True, slots=True)
-class TrialServices:
-    store: TrialStore
-    writer: StepWriter
-    feeds: Feeds
-    viewer: GantryViewer | None
-    software_version: str
 
 
 def _field_of(exc: TaskError) -> str:
@@ -96,7 +85,7 @@ def build_task(request: TrialRequest, workspace: Workspace) -> TaskSpec:
 
 
 def prepare_trial(
-    request: TrialRequest, description: RigDescription, services: TrialServices
+    request: TrialRequest, description: RigDescription, software_version: str
 ) -> TrialJob:
     if request.rig != "sim" and not request.realtime:
         raise InvalidTrial("realtime", f"the {request.rig} rig always runs in real time")
@@ -121,19 +110,19 @@ def prepare_trial(
         "grasp_mode": GraspMode(
             request.grasp_mode, request.options.inhibit_gain, request.options.closing_speed_mm_s
         ).to_dict(),
-        "software_version": services.software_version,
+        "software_version": software_version,
     }
     sensing = request.options.force_sensing or "contact"
-    return TrialJob(task, config, paced, description.control_period_s, services, sensing)
+    return TrialJob(task, config, paced, description.control_period_s, sensing)
 
 
 @dataclass
 class StepRecorder:
-    """The ``on_step`` hook: one row per step to the writer, the feed and the 3D view."""
+    """The ``on_step`` hook: one row per step to the server (its log, feed and 3D view)."""
 
     trial_id: int
     neuron_names: list[str]
-    services: TrialServices
+    services: JobServices
     pacer: DeadlinePacer | None
     seq: int = -1
     summary: SummaryBuilder = field(default_factory=SummaryBuilder)
@@ -163,14 +152,9 @@ class StepRecorder:
             int(self.pacer.last_overrun) if self.pacer else 0,
         )
         assert len(row) == len(STEP_COLUMNS)
-        svc = self.services
-        if svc.writer.failure is not None:  # a trial must not run on without its log
-            raise LogUnavailable(f"the trial stopped: {svc.writer.failure}")
-        svc.writer.submit(self.trial_id, row)
-        message = to_message(row)
-        svc.feeds.publish(self.trial_id, self.seq, json.dumps({"type": "step", "step": message}))
-        if svc.viewer is not None:
-            svc.viewer.show_step(message)
+        if (failure := self.services.log_failure) is not None:  # not without its log
+            raise LogUnavailable(f"the trial stopped: {failure}")
+        self.services.step(self.trial_id, row)
         self.summary.add(record.t, record.phase, record.jaw_forces, record.muscle_pressure)
 
 
@@ -203,13 +187,12 @@ class TrialJob:
     config: dict[str, Any]
     paced: bool
     period_s: float
-    services: TrialServices
     force_sensing: ForceSensing = "contact"
 
     async def execute(self, provider: RigProvider, ctx: JobContext) -> None:
         from controllers import PHASE_NAMES, ControllerError, GrasperController
 
-        svc, trial_id = self.services, ctx.job_id
+        svc, trial_id = ctx.services, ctx.job_id
         rig: Rig | None = None
         recorder: StepRecorder | None = None
         status: str = "failed"
@@ -229,6 +212,7 @@ class TrialJob:
                     "kind": rig.description.kind,
                     "name": rig.description.name,
                     "details": dict(rig.description.details),
+                    "process_pid": os.getpid(),
                 },
                 "controller": {
                     "version": self.config["request"]["controller"],
@@ -237,11 +221,9 @@ class TrialJob:
                 },
                 "calibration_profiles": calibration_profiles(rig),
             }
-            svc.store.record_run(trial_id, names, config)
-            svc.feeds.open(trial_id)
-            if svc.viewer is not None:
-                t = self.task.to_dict()
-                svc.viewer.show_task(t["object"], t["object_position"], t["target_position"])
+            svc.record_run(trial_id, names, config)
+            svc.open_feed(trial_id)
+            svc.show_task(self.task.to_dict())
             pacer = DeadlinePacer(self.period_s, label=f"trial {trial_id}") if self.paced else None
             recorder = StepRecorder(trial_id, names, svc, pacer)
             result = await run_episode(
@@ -273,16 +255,9 @@ class TrialJob:
                     await provider.release(rig, clean=status == "succeeded")
                 except (DeviceError, OSError) as exc:
                     log.error("releasing rig %s after trial %d: %s", provider.kind, trial_id, exc)
-            svc.writer.sync()
-            unstored = svc.writer.take_failure(trial_id)
-            if unstored is not None:
-                status, reason = "failed", unstored
             summary = None
             if recorder is not None:
                 summary = recorder.summary.result(
                     success=status == "succeeded", pacer=recorder.pacer, episode=result
                 )
-            svc.store.finish(
-                trial_id, status, reason, summary, summary["overruns"] if summary else 0
-            )
-            svc.feeds.close(trial_id)
+            svc.finish(trial_id, status, reason, summary, summary["overruns"] if summary else 0)

@@ -132,7 +132,7 @@ def get_rig_status(kind: RigName, sup: SupervisorDep) -> RigStatusOut:
     return RigStatusOut(
         kind=kind,
         connected=session.connected,
-        devices=_devices(session.provider.current),
+        devices=_devices(session.status.current if session.status else None),
         running_trial_id=running,
         queued_trial_ids=queued,
         pressures_psig=pressures,
