@@ -17,6 +17,7 @@ outlives the server.
 from __future__ import annotations
 
 import concurrent.futures
+import importlib
 import logging
 import os
 import queue
@@ -133,6 +134,7 @@ class RigProcess:
             self._status()
 
     def serve(self) -> None:
+        _warm_up()
         self._status()
         threading.Thread(target=self._heartbeat, name="rig-heartbeat", daemon=True).start()
         while True:
@@ -240,6 +242,15 @@ class RigProcess:
             log.error("%s did not finish within %.0f s", what, timeout_s)
         except Exception as exc:
             log.error("%s: %s: %s", what, type(exc).__name__, exc)
+
+
+def _warm_up() -> None:
+    """Import and load what a trial needs before the first one, so that its first steps
+    come as soon as they did in the server's own process."""
+    from controllers import GrasperController
+
+    importlib.import_module("server.trial_runner")
+    GrasperController.load()
 
 
 def rig_process_main(conn: Connection, spec: p.RigSpec) -> None:

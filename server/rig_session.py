@@ -22,6 +22,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import logging
+import pickle
 import threading
 from collections import deque
 from dataclasses import dataclass, field
@@ -219,8 +220,8 @@ class RigSession:
             if self._link is None:
                 raise RigUnavailable(f"the {self.kind} rig process is not running")
             self._link.send(p.RUN, job_id, job)
-        except RigUnavailable as exc:
-            why = str(exc)
+        except (RigUnavailable, pickle.PicklingError, TypeError, AttributeError) as exc:
+            why = f"the job could not be sent to its rig process: {exc}"
             self._job_ended(scheduled, lambda: self._lose(scheduled, why))
 
     def _call(self, job_id: int, command: str, args: tuple[Any, ...]) -> Any:
