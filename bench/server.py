@@ -4,7 +4,7 @@
    ``StepWriter`` as fast as possible into a real SQLite file; sustained = rows committed
    per second including the final commit.
 2. Under load: a real ``grasper serve`` process (subprocess, loopback) runs a paced trial
-   (``--rig virtual``: virtual firmwares on pseudo-terminals in the server's process;
+   (``--rig virtual``: virtual firmwares on pseudo-terminals in the rig's process;
    ``--rig hardware``: the server's hardware rig on the ports of ``grasper virtual-rig
    --world sim`` run as a separate process, as real boards would be; or the sim rig in
    real time) while 20 HTTP clients poll ``GET /trials`` (each every ``--poll-interval``)
@@ -20,7 +20,7 @@
    and period error side by side, and how the hostile requests were answered.
 
     .venv/bin/python -m bench.server [--rig virtual|sim] [--duration 30] [--json out.json]
-    .venv/bin/python -m bench.server --hostile [--rig virtual] [--duration 20]
+    .venv/bin/python -m bench.server --hostile [--rig virtual|hardware] [--duration 20]
 """
 
 from __future__ import annotations
@@ -173,22 +173,31 @@ def _subscribers(url: str, count: int, results: multiprocessing.Queue[list[list[
     results.put(asyncio.run(run()))
 
 
-def bench_under_load(rig: str, duration: float, interval: float) -> dict[str, Any]:
+def start_server(rig: str) -> tuple[ServerProcess, subprocess.Popen[str] | None]:
+    """A ``grasper serve`` of ``rig``; for the hardware rig, on ``grasper virtual-rig``."""
     tmp = Path(tempfile.mkdtemp())
     firmwares: subprocess.Popen[str] | None = None
     if rig == "hardware":
         firmwares, ports = start_virtual_rig()
-        args: tuple[str, ...] = (
-            "--rig",
-            "hardware",
-            "--gantry",
-            ports["gantry"],
-            "--regulator",
-            ports["regulator"],
-        )
+        args: tuple[str, ...] = ("--rig", "hardware", "--gantry", ports["gantry"],
+                                 "--regulator", ports["regulator"])  # fmt: skip
     else:
         args = ("--rig", rig) if rig != "sim" else ()
-    server = ServerProcess(tmp / "bench.sqlite", *args).start()
+    try:
+        return ServerProcess(tmp / "bench.sqlite", *args).start(), firmwares
+    except BaseException:
+        stop_firmwares(firmwares)
+        raise
+
+
+def stop_firmwares(firmwares: subprocess.Popen[str] | None) -> None:
+    if firmwares is not None:
+        firmwares.terminate()
+        firmwares.wait(10)
+
+
+def bench_under_load(rig: str, duration: float, interval: float) -> dict[str, Any]:
+    server, firmwares = start_server(rig)
     try:
         with server.client() as client:
             body = {"rig": rig, "realtime": True, "options": {"max_duration_s": duration + 60}}
@@ -224,9 +233,7 @@ def bench_under_load(rig: str, duration: float, interval: float) -> dict[str, An
             steps = client.get(f"/trials/{trial_id}").json()["steps"]
     finally:
         server.stop()
-        if firmwares is not None:
-            firmwares.terminate()
-            firmwares.wait(10)
+        stop_firmwares(firmwares)
     summary = trial["summary"] or {}
     expected = list(range(steps))
     return {
@@ -283,9 +290,7 @@ def _paced_trial(server: ServerProcess, rig: str, duration: float, hostile: int)
 
 
 def bench_hostile(rig: str, duration: float, clients: int = 4) -> dict[str, Any]:
-    tmp = Path(tempfile.mkdtemp())
-    args = ("--rig", rig) if rig != "sim" else ()
-    server = ServerProcess(tmp / "bench.sqlite", *args).start()
+    server, firmwares = start_server(rig)
     try:
         quiet = _paced_trial(server, rig, duration, 0)
         hostile = _paced_trial(server, rig, duration, clients)
@@ -293,6 +298,7 @@ def bench_hostile(rig: str, duration: float, clients: int = 4) -> dict[str, Any]
             ok = client.get("/health").json()["status"]
     finally:
         server.stop()
+        stop_firmwares(firmwares)
     return {
         "rig": rig,
         "duration_s": duration,

@@ -1,7 +1,8 @@
 """Live fan-out of a running trial's steps to its WebSocket subscribers.
 
-The control loop runs in its rig's thread; it encodes each step once and hands the text
-to ``Feeds.publish`` which hops onto the server's event loop. Every subscriber has its own
+The control loop runs in its rig's process; the server's link thread for that process
+encodes each step once (``trial_sink``) and hands the text to ``Feeds.publish``, which
+hops onto the server's event loop. Every subscriber has its own
 queue, so a slow client never slows the loop or the others; a client that falls more than
 ``MAX_BACKLOG`` messages behind is dropped (its socket is closed with a reason) rather than
 silently missing steps.
@@ -73,7 +74,7 @@ class Feeds:
         self._feeds.setdefault(trial_id, TrialFeed(trial_id))
 
     def publish(self, trial_id: int, seq: int, text: str) -> None:
-        """Called from the control loop's thread; never blocks."""
+        """Called from a rig link's thread; never blocks."""
         self._loop.call_soon_threadsafe(self._publish, trial_id, seq, text)
 
     def _publish(self, trial_id: int, seq: int, text: str) -> None:

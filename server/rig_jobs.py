@@ -6,8 +6,8 @@ and reaches what the server serves (the trial log, the live feeds, its state for
 through its context's ``services``. A job whose caller waits for an outcome is a
 ``ResultJob``: the server's copy keeps ``result``, the rig process forwards its own copy's.
 A job whose state the API reads and commands while it runs is a ``MirroredJob``: the rig
-process's copy publishes its state, the server's copy shows the last one and forwards
-commands to the running copy.
+process publishes the running copy's state, the server's copy shows the last one and
+forwards commands to the running copy.
 """
 
 from __future__ import annotations
@@ -49,8 +49,6 @@ class JobServices(Protocol):
         summary: dict[str, Any] | None,
         overruns: int,
     ) -> None: ...
-
-    def publish_state(self, job_id: int, state: dict[str, Any]) -> None: ...
 
 
 @dataclass(eq=False)
@@ -101,16 +99,16 @@ class ResultJob:
 class MirroredJob:
     """A job whose live state the API reads and whose commands it sends while it runs.
 
-    ``_publish`` (rig process) sends ``state()`` after each change; ``mirror`` (server)
-    keeps it; ``_forward`` (server) runs a command on the running copy and returns its
-    answer or raises its error. A subclass's ``state()`` returns ``_mirrored`` when set.
+    The rig process publishes the running copy's ``state()`` whenever its ``version``
+    changes; the server's copy keeps the last one (``mirror``: a subclass's ``state()``
+    returns ``_mirrored`` when set) and sends each command (``_forward``) to the running
+    copy, which answers or raises (the error is raised here).
     """
 
     status: str
     _lock: threading.Lock
     _mirrored: dict[str, Any] | None = None
     _remote: Callable[[str, tuple[Any, ...]], Any] | None = None
-    _published: Callable[[dict[str, Any]], None] | None = None
 
     def state(self) -> dict[str, Any]:
         raise NotImplementedError
@@ -118,11 +116,6 @@ class MirroredJob:
     def attach(self, remote: Callable[[str, tuple[Any, ...]], Any]) -> None:
         """Server side, when the job is sent to its rig process: commands go there."""
         self._remote = remote
-
-    def bind(self, ctx: JobContext) -> None:
-        """Rig process side, before it runs: state changes go to the server."""
-        self._published = lambda state: ctx.services.publish_state(ctx.job_id, state)
-        self._publish()
 
     def mirror(self, state: dict[str, Any]) -> None:
         self._mirrored = state
@@ -132,10 +125,6 @@ class MirroredJob:
         """Server side: the rig process ended while the job ran."""
         self.mirror({**self.state(), "status": "failed", "message": reason})
 
-    def _publish(self) -> None:
-        if self._published is not None:
-            self._published(self.state())
-
     def _forward(self, command: str, *args: Any) -> bool:
         """True when the command went to the running copy (then the caller is done)."""
         if self._remote is None:
@@ -144,7 +133,7 @@ class MirroredJob:
         return True
 
     def __getstate__(self) -> dict[str, Any]:
-        drop = {"_remote", "_published", "_mirrored", "_lock"}
+        drop = {"_remote", "_mirrored", "_lock"}
         return {k: v for k, v in self.__dict__.items() if k not in drop}
 
     def __setstate__(self, state: dict[str, Any]) -> None:

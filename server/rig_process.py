@@ -17,6 +17,7 @@ outlives the server.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import importlib
 import logging
 import os
@@ -35,6 +36,8 @@ from server.rig_loop import GIL_SWITCH_INTERVAL_S, RigLoop, raise_priority
 from server.rig_providers import RigProvider, build_provider
 
 log = logging.getLogger(__name__)
+STATE_POLL_S = 0.05
+"""How often a mirrored job's version is checked (its state is sent when it changed)."""
 
 
 class _Outbox:
@@ -90,9 +93,6 @@ class ServerChannel:
         overruns: int,
     ) -> None:
         self._outbox.put((p.FINISH, trial_id, status, reason, summary, overruns))
-
-    def publish_state(self, job_id: int, state: dict[str, Any]) -> None:
-        self._outbox.put((p.STATE, job_id, state))
 
 
 def snapshot_of(provider: RigProvider) -> p.RigSnapshot:
@@ -168,10 +168,29 @@ class RigProcess:
 
     def _run(self, job_id: int, job: RigJob) -> None:
         ctx = JobContext(job_id, self.services)
-        if isinstance(job, MirroredJob):
-            job.bind(ctx)
         with self._lock:
-            self._active = (ctx, job, self.loop.submit(self._execute(ctx, job)))
+            running = self.loop.submit(self._execute(ctx, job))
+            self._active = (ctx, job, running)
+        if isinstance(job, MirroredJob):
+            threading.Thread(
+                target=self._publish_states, args=(job_id, job, running), daemon=True
+            ).start()
+
+    def _publish_state(self, job_id: int, job: MirroredJob) -> int:
+        state = job.state()
+        self._outbox.put((p.STATE, job_id, state))
+        return int(state["version"])
+
+    def _publish_states(
+        self, job_id: int, job: MirroredJob, done: concurrent.futures.Future[None]
+    ) -> None:
+        """Send the job's state whenever its version changes, until it ends."""
+        published = self._publish_state(job_id, job)
+        while not done.done():
+            with contextlib.suppress(concurrent.futures.TimeoutError):
+                done.result(STATE_POLL_S)
+            if job.state()["version"] != published:
+                published = self._publish_state(job_id, job)
 
     async def _execute(self, ctx: JobContext, job: RigJob) -> None:
         try:
@@ -185,6 +204,8 @@ class RigProcess:
                 error = p.pack_error(exc)
             else:
                 value = job.result.result()
+        if isinstance(job, MirroredJob):
+            self._publish_state(ctx.job_id, job)  # its final state, before its end
         with self._lock:
             self._active = None
         self._outbox.put((p.DONE, ctx.job_id, value, error))
@@ -214,8 +235,10 @@ class RigProcess:
             value = getattr(job, command)(*args)
         except Exception as exc:
             self._outbox.put((p.REPLY, request_id, None, p.pack_error(exc)))
-        else:
-            self._outbox.put((p.REPLY, request_id, value, None))
+            return
+        if isinstance(job, MirroredJob):  # the caller reads the state the command left
+            self._publish_state(job_id, job)
+        self._outbox.put((p.REPLY, request_id, value, None))
 
     def _shutdown(self, reason: str, request_id: int | None) -> None:
         """End the running job (bounded), make the rig safe, close it, answer, exit."""
