@@ -9,8 +9,8 @@ command neurons and the four pressures, and a time slider replays a stored trial
 viser runs its own server thread on the host the supervisor gives it: always 127.0.0.1,
 since the view has no access control of its own. viser silently moves to the next port
 when the asked one is taken, so the real port is read back and published in ``GET /rig``.
-Updates come from the rig links' threads (one per rig process) and are throttled to ``MAX_RATE_HZ``; a live
-step always wins over a replay.
+Updates come from the rig links' threads (one per rig process) and are throttled to
+``MAX_RATE_HZ``; a live step always wins over a replay.
 """
 
 from __future__ import annotations
