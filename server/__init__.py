@@ -8,6 +8,7 @@ reached through ``rig_link`` with the messages of ``rig_protocol``; its jobs are
 A trial is prepared and run by ``trial_runner`` through ``sim.episode.run_episode``.
 Before the app starts, ``listen`` binds the port, ``db`` checks the database and
 ``db_lock`` makes this server its only owner; ``request_guard`` (with ``json_body``)
-refuses foreign Host names and oversized, stalled or malformed bodies before any route. Errors: ``errors`` (the package's tree, mapped to HTTP by
-``http_errors``). See docs/api.md.
+refuses foreign Host names and oversized, stalled or malformed bodies before any route.
+Errors: ``errors`` (the package's tree, mapped to HTTP by ``http_errors``). See
+docs/api.md.
 """
