@@ -110,3 +110,33 @@ def test_a_hung_rig_process_is_killed_after_its_heartbeat_stops(tmp_path: Path) 
     _lose_the_rig_process(
         tmp_path, signal.SIGSTOP, f"stopped answering for {HEARTBEAT_TIMEOUT_S:g} s"
     )
+
+
+def _gone(pid: int, timeout: float) -> bool:
+    """True once ``pid`` has exited (a zombie waiting for its reaper counts as exited)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except FileNotFoundError:
+            return True
+        if state in ("Z", "X"):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.parametrize("ending", ["stopped", "killed"])
+def test_the_rig_process_never_outlives_the_server(tmp_path: Path, ending: str) -> None:
+    server = ServerProcess(tmp_path / "log.sqlite").start()
+    try:
+        with server.client() as c:
+            pid = int(_rig(c)["details"]["rig_process_pid"])
+        assert not _gone(pid, 0.5)
+        if ending == "killed":  # no shutdown at all: the pipe closes with the server
+            server.kill()
+        else:
+            server.stop()
+        assert _gone(pid, 10.0), f"rig process {pid} outlived the server ({ending})"
+    finally:
+        server.stop()
