@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import gc
 import importlib
 import logging
 import os
@@ -274,6 +275,7 @@ def _warm_up() -> None:
 
     importlib.import_module("server.trial_runner")
     GrasperController.load()
+    gc.freeze()  # what lives as long as the process stays out of the collector's pauses
 
 
 def rig_process_main(conn: Connection, spec: p.RigSpec) -> None:
