@@ -175,10 +175,12 @@ class TrialStore:
         return [self._with_outcome(TrialRow.from_record(r)) for r in rows], int(total)
 
     def set_running(self, trial_id: int) -> None:
-        """The trial holds its rig from now on (its run info follows from the rig thread)."""
+        """The trial holds its rig from now on (its run info follows from the rig process,
+        which may even have ended it already: only a queued trial becomes running)."""
         with self._writing() as db:
             db.execute(
-                "UPDATE trials SET status = 'running', started_at = ? WHERE id = ?",
+                "UPDATE trials SET status = 'running', started_at = ?"
+                " WHERE id = ? AND status = 'queued'",
                 [utc_now(), trial_id],
             )
 
