@@ -109,7 +109,6 @@ def snapshot_of(provider: RigProvider) -> p.RigSnapshot:
     return p.RigSnapshot(
         pid=os.getpid(),
         description=replace(d, details={**d.details, "rig_process_pid": str(os.getpid())}),
-        persistent=provider.persistent,
         connected=provider.connected,
         failure=None if failure is None else f"{type(failure).__name__}: {failure}",
         current=view,

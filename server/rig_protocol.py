@@ -71,7 +71,6 @@ class RigSnapshot:
 
     pid: int
     description: RigDescription
-    persistent: bool
     connected: bool
     failure: str | None = None
     current: RigView | None = None

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import logging
 import pickle
 import threading
@@ -28,11 +29,11 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
-from devices.rig import RigDescription
 from server import rig_protocol as p
 from server.errors import RigBusy, RigUnavailable
 from server.rig_jobs import RECONNECT_JOB_ID, MirroredJob, ReconnectJob, ResultJob, RigJob
 from server.rig_link import RigLink
+from server.rig_process_state import RigProcessState
 from server.trial_sink import TrialSink
 
 log = logging.getLogger(__name__)
@@ -49,60 +50,22 @@ class ScheduledJob:
     trial_id: int
     job: RigJob
     done: concurrent.futures.Future[None] = field(default_factory=concurrent.futures.Future)
+    abort: tuple[str, str] | None = None
+    """(reason, status) once aborted: also sent after the job if it was not sent yet."""
 
 
-class RigSession:
+class RigSession(RigProcessState):
     def __init__(self, spec: p.RigSpec, sink: TrialSink) -> None:
+        super().__init__(spec.kind)
         self.spec = spec
-        self.kind = spec.kind
         self.sink = sink
         self.store = sink.store
-        self.last_error: str | None = None
-        self._link: RigLink | None = None
-        self._snapshot: p.RigSnapshot | None = None
-        self._exit_reason: str | None = None
         self._told_log_failure: str | None = None
         self._lock = threading.Lock()
         self._active: ScheduledJob | None = None
         self._queue: deque[ScheduledJob] = deque()
         self._closing = False
         self._reopening = False
-
-    # ------------------------------------------------------------------ what the API reads
-
-    @property
-    def status(self) -> p.RigSnapshot | None:
-        """The rig process's last snapshot (None before its first)."""
-        return self._snapshot
-
-    @property
-    def alive(self) -> bool:
-        return self._link is not None and self._link.alive
-
-    @property
-    def process_pid(self) -> int | None:
-        return self._link.pid if self.alive and self._link else None
-
-    @property
-    def description(self) -> RigDescription:
-        if self._snapshot is not None:
-            return self._snapshot.description
-        return RigDescription(kind=self.kind, name=f"{self.kind} rig (its process did not start)")  # type: ignore[arg-type]
-
-    @property
-    def persistent(self) -> bool:
-        return self._snapshot is not None and self._snapshot.persistent
-
-    @property
-    def connected(self) -> bool:
-        return self.alive and self._snapshot is not None and self._snapshot.connected
-
-    @property
-    def failure(self) -> str | None:
-        """Why the rig went safe (or its process ended), until it is reconnected."""
-        if not self.alive:
-            return self._exit_reason
-        return None if self._snapshot is None else self._snapshot.failure
 
     # ------------------------------------------------------------------ the rig's process
 
@@ -220,6 +183,8 @@ class RigSession:
             if self._link is None:
                 raise RigUnavailable(f"the {self.kind} rig process is not running")
             self._link.send(p.RUN, job_id, job)
+            if scheduled.abort is not None:  # aborted (e-stop) while it was being sent
+                self._link.send(p.ABORT, job_id, *scheduled.abort)
         except (RigUnavailable, pickle.PicklingError, TypeError, AttributeError) as exc:
             why = f"the job could not be sent to its rig process: {exc}"
             self._job_ended(scheduled, lambda: self._lose(scheduled, why))
@@ -270,9 +235,14 @@ class RigSession:
             active = self._active
             if active is None or active.trial_id != trial_id:
                 return None
-        if self._link is not None and self.alive:
-            self._link.send(p.ABORT, trial_id, reason, "aborted")
+        self._abort(active, reason, "aborted")
         return active.done
+
+    def _abort(self, active: ScheduledJob, reason: str, status: str) -> None:
+        active.abort = active.abort or (reason, status)
+        if self._link is not None and self.alive:
+            with contextlib.suppress(RigUnavailable):  # gone: its job ends with it
+                self._link.send(p.ABORT, active.trial_id, reason, status)
 
     async def estop(self, reason: str) -> tuple[list[int], str | None]:
         """Abort everything on this rig and make it safe now.
@@ -284,6 +254,8 @@ class RigSession:
             queued = list(self._queue)
             self._queue.clear()
             active = self._active
+            if active is not None:
+                active.abort = active.abort or (reason, "aborted")
         for trial in queued:
             self.store.finish(trial.trial_id, "aborted", reason, None)
             trial.done.set_result(None)
