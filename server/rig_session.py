@@ -1,20 +1,12 @@
 """One rig under supervision: its process, its jobs (one at a time, FIFO queue), e-stop.
 
-A job is anything that needs the rig exclusively (``server.rig_jobs``): a trial, a
-calibration run, a bring-up control, a reconnect. They are admitted, queued, aborted and
-e-stopped here, in the server, and run in the rig's own process (``server.rig_link``,
-``server.rig_process``), which reports their steps and ends back.
-
-State changes happen under ``_lock`` because the API (server loop) and the link's reader
-thread both touch them. A trial is admitted or refused synchronously, before its row is
-written, so a refused request leaves nothing behind.
-
-Every wait on the rig is bounded, so that neither the e-stop's reply nor the server's
-shutdown waits on a hung device or process: making the rig safe gets
-``MAKE_SAFE_WAIT_S``, the end of the running job ``ESTOP_TRIAL_WAIT_S`` (e-stop; the job
-still ends by itself, aborted, within its own step deadline) or ``SHUTDOWN_WAIT_S``. A rig
-process that dies or hangs fails its running job with a reason naming it; ``reopen``
-starts a new one.
+A job needs the rig exclusively (``server.rig_jobs``: a trial, a calibration run, a
+bring-up control, a reconnect). Jobs are admitted (synchronously, before a trial's row is
+written), queued, aborted and e-stopped here, under ``_lock`` (the API and the link's
+reader thread both change them), and run in the rig's process (``server.rig_link``).
+Every wait on the rig is bounded (``rig_protocol``'s ``MAKE_SAFE_WAIT_S``,
+``ESTOP_TRIAL_WAIT_S``, ``SHUTDOWN_WAIT_S``). A rig process that dies or hangs fails its
+jobs with a reason naming it; ``reopen`` starts a new one.
 """
 
 from __future__ import annotations
