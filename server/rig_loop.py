@@ -59,10 +59,6 @@ class RigLoop:
     def submit(self, coro: Coroutine[Any, Any, T]) -> concurrent.futures.Future[T]:
         return asyncio.run_coroutine_threadsafe(coro, self.loop)
 
-    async def run(self, coro: Coroutine[Any, Any, T]) -> T:
-        """Run ``coro`` on the rig loop and await its result from another loop."""
-        return await asyncio.wrap_future(self.submit(coro))
-
     def stop(self, timeout: float = 10.0) -> None:
         if self.loop.is_running():
             self.loop.call_soon_threadsafe(self.loop.stop)
