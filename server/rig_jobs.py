@@ -101,8 +101,8 @@ class MirroredJob:
 
     The rig process publishes the running copy's ``state()`` whenever its ``version``
     changes; the server's copy keeps the last one (``mirror``: a subclass's ``state()``
-    returns ``_mirrored`` when set) and sends each command (``_forward``) to the running
-    copy, which answers or raises (the error is raised here).
+    returns ``_mirrored`` when set) and sends each ``command`` to the running copy, which
+    answers or raises (the error is raised here).
     """
 
     status: str
@@ -125,12 +125,12 @@ class MirroredJob:
         """Server side: the rig process ended while the job ran."""
         self.mirror({**self.state(), "status": "failed", "message": reason})
 
-    def _forward(self, command: str, *args: Any) -> bool:
-        """True when the command went to the running copy (then the caller is done)."""
-        if self._remote is None:
-            return False
-        self._remote(command, args)
-        return True
+    def command(self, name: str, *args: Any) -> Any:
+        """Run a command on the running copy if there is one (its answer or its error),
+        else on this one (a job not started yet)."""
+        if self._remote is not None:
+            return self._remote(name, args)
+        return getattr(self, name)(*args)
 
     def __getstate__(self) -> dict[str, Any]:
         drop = {"_remote", "_mirrored", "_lock"}
