@@ -56,7 +56,7 @@ class SweepPlan:
 
 
 class MuscleSweep(SteppedRun):
-    """One sweep's plan and state, shared by the rig thread (the job) and the API (commands)."""
+    """One sweep's plan and state: run in the rig's process, mirrored in the server's."""
 
     kind = "sweep"
 

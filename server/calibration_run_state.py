@@ -1,11 +1,12 @@
 """What every stepped calibration run shares: its steps' readings and its controls.
 
 A run measures a list of steps (points) in order; each step's readings are ``None`` until
-measured. The API's thread changes the state through commands (pause, resume, redo); the
-job on the rig's thread picks the next step with ``_pick``, which also enforces the
-bounds: the session's abort request (abort, e-stop, shutdown) and a pause that lasts
-longer than the run's ``timeout_s`` end the run (``RunAborted``). Every change bumps
-``version``, which the WebSocket stream follows.
+measured. The API changes the state through commands (pause, resume, redo); the job, in
+the rig's process, picks the next step with ``_pick``, which also enforces the bounds: the
+session's abort request (abort, e-stop, shutdown) and a pause that lasts longer than the
+run's ``timeout_s`` end the run (``RunAborted``). Every change bumps ``version``: the rig
+process then sends the state to the server's copy (``MirroredJob``), whose ``command``
+sends a command to the running copy; the WebSocket stream follows the version.
 """
 
 from __future__ import annotations

@@ -52,7 +52,7 @@ class JawRegulator(Protocol):
 
 
 class JawRun(SteppedRun):
-    """One run's plan and state, shared by the rig thread (the job) and the API (commands)."""
+    """One run's plan and state: run in the rig's process, mirrored in the server's."""
 
     kind = "run"
 
