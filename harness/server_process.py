@@ -84,7 +84,9 @@ class ServerProcess:
     def ws_url(self) -> str:
         return f"ws://127.0.0.1:{self.port}"
 
-    def start(self, timeout: float = 30.0) -> ServerProcess:
+    def start(self, timeout: float = 60.0) -> ServerProcess:
+        """Start and wait for ``/health``; each rig's process is spawned and warmed up
+        first (a hardware rig also homes), which a loaded machine makes slow."""
         cmd = serve_command("--port", str(self.port), "--db", str(self.db), *self.args)
         with open(self.log, "ab") as log:
             self.proc = subprocess.Popen(
