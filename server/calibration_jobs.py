@@ -29,8 +29,8 @@ from calibration.profiles import analyse_muscle
 from devices.errors import DeviceError
 from devices.rig import Command, Observation, Rig
 from server.calibration_run_state import PAUSED, RunAborted, SteppedRun
+from server.rig_jobs import JobContext
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 from sim.geometry import DEFAULT_GEOMETRY
 from sim.task import TaskSpec
 
@@ -56,7 +56,7 @@ class SweepPlan:
 
 
 class MuscleSweep(SteppedRun):
-    """One sweep's plan and state, shared by the rig thread (the job) and the API (commands)."""
+    """One sweep's plan and state: run in the rig's process, mirrored in the server's."""
 
     kind = "sweep"
 
@@ -92,6 +92,8 @@ class MuscleSweep(SteppedRun):
             self.version += 1
 
     def state(self) -> dict[str, Any]:
+        if self._mirrored is not None:  # the server's copy of a running run
+            return self._mirrored
         with self._lock:
             return {
                 **self._common_state(),

@@ -1,11 +1,12 @@
 """What every stepped calibration run shares: its steps' readings and its controls.
 
 A run measures a list of steps (points) in order; each step's readings are ``None`` until
-measured. The API's thread changes the state through commands (pause, resume, redo); the
-job on the rig's thread picks the next step with ``_pick``, which also enforces the
-bounds: the session's abort request (abort, e-stop, shutdown) and a pause that lasts
-longer than the run's ``timeout_s`` end the run (``RunAborted``). Every change bumps
-``version``, which the WebSocket stream follows.
+measured. The API changes the state through commands (pause, resume, redo); the job, in
+the rig's process, picks the next step with ``_pick``, which also enforces the bounds: the
+session's abort request (abort, e-stop, shutdown) and a pause that lasts longer than the
+run's ``timeout_s`` end the run (``RunAborted``). Every change bumps ``version``: the rig
+process then sends the state to the server's copy (``MirroredJob``), whose ``command``
+sends a command to the running copy; the WebSocket stream follows the version.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from typing import Any, Final
 
 from devices.rig import Rig
 from server.calibration_store import CalibrationSource, CalibrationStore
+from server.rig_jobs import JobContext, MirroredJob
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 
 PAUSED: Final = -1
 """What ``_pick`` returns while the run is paused (the job waits a period and asks again)."""
@@ -28,7 +29,7 @@ class RunAborted(Exception):
     """The run was asked to stop (abort, e-stop, shutdown, an operator timeout)."""
 
 
-class SteppedRun(ABC):
+class SteppedRun(MirroredJob, ABC):
     POLL_S = 0.05
     kind = "run"
 

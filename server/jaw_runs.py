@@ -32,8 +32,8 @@ from devices.errors import DeviceError, SafetyLimitExceeded
 from devices.regulator.driver import PneumaticRegulator
 from devices.rig import Rig
 from server.calibration_run_state import PAUSED, RunAborted, SteppedRun
+from server.rig_jobs import JobContext
 from server.rig_providers import RigProvider
-from server.rig_session import JobContext
 from sim.jaw_probe import JawProbe, ProbePlan, Reading
 from sim.task import TaskSpec
 
@@ -52,7 +52,7 @@ class JawRegulator(Protocol):
 
 
 class JawRun(SteppedRun):
-    """One run's plan and state, shared by the rig thread (the job) and the API (commands)."""
+    """One run's plan and state: run in the rig's process, mirrored in the server's."""
 
     kind = "run"
 
@@ -102,6 +102,8 @@ class JawRun(SteppedRun):
             self.version += 1
 
     def state(self) -> dict[str, Any]:
+        if self._mirrored is not None:  # the server's copy of a running run
+            return self._mirrored
         with self._lock:
             pressure, depth = self.points[self.step]
             readings = [dict(r) for rows in self.results if rows for r in rows]

@@ -102,7 +102,7 @@ def run_command(run: SteppedRun, action: str, *args: Any) -> dict[str, Any]:
     if run.status in FINAL:
         raise InvalidCalibration(f"{run.kind} {run.run_id} is {run.status}")
     try:
-        getattr(run, action)(*args)
+        run.command(action, *args)
     except ValueError as exc:
         raise InvalidCalibration(str(exc)) from None
     state: dict[str, Any] = run.state()
