@@ -97,23 +97,28 @@ def _descends_from_this_process(pid: int) -> bool:
     return False
 
 
+def _running(pid: str, name: str) -> bool:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().startswith(f"ray::{name}".encode())
+    except OSError:
+        return False
+
+
 def _kill_first_running_ray_task(name: str, killed: list[int], deadline_s: float) -> None:
     """SIGKILL the first of this test's worker processes whose title shows it running
-    ``name``."""
+    ``name`` on two looks 0.2 s apart, so that the kill lands inside a task rather than as
+    one ends (a worker killed while idle loses nothing, and there is nothing to retry)."""
     end = time.monotonic() + deadline_s
+    seen: set[str] = set()
     while time.monotonic() < end and not killed:
-        for pid in filter(str.isdigit, os.listdir("/proc")):
-            try:
-                cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
-            except OSError:
-                continue
-            if cmdline.startswith(f"ray::{name}".encode()) and _descends_from_this_process(
-                int(pid)
-            ):
+        running = {p for p in filter(str.isdigit, os.listdir("/proc")) if _running(p, name)}
+        for pid in running & seen:
+            if _descends_from_this_process(int(pid)) and _running(pid, name):
                 os.kill(int(pid), signal.SIGKILL)
                 killed.append(int(pid))
                 return
-        time.sleep(0.05)
+        seen = running
+        time.sleep(0.2)
 
 
 @pytest.mark.slow
