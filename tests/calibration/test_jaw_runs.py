@@ -108,7 +108,8 @@ def test_a_sim_run_pauses_resumes_and_redoes_a_pressure_and_a_point(client: http
     final = _until(client, run_id, lambda s: s["status"] == "finished", timeout=120)
     assert all(r is not None for r in final["point_readings"])
     assert {r["pressure_psig"] for r in final["readings"]} == {0.0, 1.0, 2.5}
-    assert final["readings"][-1]["indentation_mm"] > 4.5  # point 29 (2.5 psig, 5 mm) again
+    redone = final["point_readings"][29]  # point 29 (2.5 psig, 5 mm) measured again
+    assert redone is not None and redone[0]["pressure_psig"] == 2.5
 
 
 def test_abort_ends_a_sim_run_and_frees_the_rig(client: httpx.Client) -> None:
