@@ -178,6 +178,22 @@ class SNSLayer(nn.Module):
             states.append(h)
         return torch.stack(states, dim=1)
 
+    def constant_input(self, x: torch.Tensor, h0: torch.Tensor, steps: int) -> torch.Tensor:
+        """Potentials (B, steps, n) for inputs x (B, m) held constant, from h0: ``forward``
+        of the repeated input in closed form (layers without recurrent synapses only).
+
+        Under a constant input the step is affine in h with a fixed point h* = num / den
+        and a contraction alpha = tau / (tau + dt den), so h_t = h* + alpha^t (h0 - h*).
+        """
+        if bool(self.mask_rec.any()):
+            raise ValueError("constant_input needs a layer without recurrent synapses")
+        num = self.b + x @ self.weights_in.T
+        den = 1.0 + x @ self.V_in.T
+        fixed = num / den
+        alpha = self.tau / (self.tau + self.dt * den)
+        t = torch.arange(1, steps + 1, dtype=x.dtype)[None, :, None]
+        return fixed[:, None, :] + alpha[:, None, :] ** t * (h0 - fixed)[:, None, :]
+
     def numpy_parameters(self) -> dict[str, np.ndarray]:
         """The physical parameters (tau, b, W, V, E_lo, E_hi of the inputs) as numpy arrays."""
         with torch.no_grad():

@@ -203,8 +203,7 @@ class _Data:
         if self.h0 is None:
             u = module(x.unsqueeze(1))[:, 0]
         else:
-            h0 = module.potential(self.h0[idx])
-            u = module(x.unsqueeze(1).expand(-1, window, -1), h0)
+            u = module.constant_input(x, module.potential(self.h0[idx]), window)
         return one_sided_loss(module, u, self.y[idx])
 
     @torch.no_grad()
@@ -214,7 +213,7 @@ class _Data:
         if self.h0 is None:
             act, label = module.activity(module(x)[:, 0]), self.steady
         else:
-            u = module(x.expand(-1, self.y.shape[1], -1), module.potential(self.h0))
+            u = module.constant_input(self.x, module.potential(self.h0), self.y.shape[1])
             act, label = module.activity(u), self.y
         if self.binary:
             return float(((act > 0.5) != (label > 0.5)).double().mean())
