@@ -17,11 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.grasper import GrasperController
+from controllers.grasper import MotorCommand
 
 MAX_SPEED = np.array([0.3, 0.3, 0.005])
 """Gantry speed limits (m/s), as the rig description's defaults."""
@@ -30,6 +31,20 @@ CONTACT_MM = 12.0
 """Radial contraction at which the jaws touch a 39 mm cube."""
 FORCE_PER_MM = 4.0
 """Contact force rise per mm of contraction past contact (N/mm): 28 N when fully closed."""
+
+
+class SteppedController(Protocol):
+    """What the stand-in rig drives: ``GrasperController`` or ``ReferenceController``."""
+
+    def reset(self) -> None: ...
+
+    def step(self, observation: NDArray[np.float64]) -> MotorCommand: ...
+
+    @property
+    def phase(self) -> int: ...
+
+    @property
+    def activities(self) -> dict[str, float]: ...
 
 
 @dataclass
@@ -52,7 +67,7 @@ class Trace:
 
 
 def run_pick_and_place(
-    ctl: GrasperController,
+    ctl: SteppedController,
     start: Sequence[float],
     obj: Sequence[float],
     target: Sequence[float],

@@ -1,0 +1,83 @@
+"""Five training seeds in closed loop: train from random conductances, then sweep each set.
+
+    .venv/bin/python -m bench.training_seeds --out /tmp/seeds      # seeds 0-4, 200 episodes
+    .venv/bin/python -m bench.training_seeds --seeds 0 1 --episodes 20 --workers 2
+
+For every seed: ``grasper train --init random --seed S`` at the Table 1 budget (the whole
+network, written to ``OUT/grasper-random-sS.npz`` with its record), then a randomised
+sweep of ``--episodes`` episodes on the tasks of ``grasper sim --sweep N --seed 0``; the
+hand-derived set runs the same tasks. Prints a markdown table (training wall time, the
+end-to-end figures of the record, sweep success) and writes ``OUT/training_seeds.json``.
+Training wall times are taken on whatever load the machine has: say it beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from bench.training_sweeps import run_episodes, success_rate, sweep_episodes
+
+
+def train_seed(seed: int, out: Path) -> dict[str, Any]:
+    from controllers.training import TrainingConfig
+    from controllers.weight_records import train_and_save
+
+    record = train_and_save(TrainingConfig(seed=seed), out / f"grasper-random-s{seed}.npz")
+    e2e = record["end_to_end"]
+    return {
+        "seed": seed,
+        "weights": record["weights_file"],
+        "training_wall_s": record["training_wall_s"],
+        "specification_passed": record["specification"]["passed"],
+        "phase_accuracy": e2e["phase_accuracy"],
+        "motor_max_error_mm": e2e["motor_max_error_mm"],
+        "jaw_max_error_mm": e2e["jaw_max_error_mm"],
+    }
+
+
+def sweep(controller: str, episodes: int, workers: int) -> dict[str, Any]:
+    records = run_episodes(sweep_episodes(controller, episodes, 0), workers)
+    failed = [r for r in records if not r["success"]]
+    return {
+        "success_rate": success_rate(records),
+        "failures": [{"seed": r["seed"], "reason": r["reason"]} for r in failed],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=Path("bench-training-seeds"))
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()[0]
+    rows = []
+    hand = sweep("grasper", args.episodes, args.workers)
+    for seed in args.seeds:
+        row = train_seed(seed, args.out)
+        row.update(sweep(row["weights"], args.episodes, args.workers))
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    result = {"episodes": args.episodes, "load_at_start": load, "hand_derived": hand, "seeds": rows}
+    (args.out / "training_seeds.json").write_text(json.dumps(result, indent=2))
+    print(f"\nload average at start {load:.1f}; {args.episodes} episodes, sweep seed 0\n")
+    print("| training seed | training wall s | phase acc. | motor max mm | jaw max mm | spec |"
+          " sweep success | hand-derived, same tasks |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        print(
+            f"| {r['seed']} | {r['training_wall_s']:.0f} | {100 * r['phase_accuracy']:.3f} % |"
+            f" {r['motor_max_error_mm']:.3f} | {r['jaw_max_error_mm']:.4f} |"
+            f" {'pass' if r['specification_passed'] else 'FAIL'} |"
+            f" {100 * r['success_rate']:.1f} % | {100 * hand['success_rate']:.1f} % |"
+        )
+
+
+if __name__ == "__main__":
+    main()

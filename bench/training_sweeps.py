@@ -1,0 +1,85 @@
+"""Randomised closed-loop sweeps of any controller, optionally with injected sensor noise.
+
+The helper of ``bench/training_seeds.py`` and ``bench/noise.py``: episode ``i`` of a sweep
+seeded ``s`` runs ``sim.sweep.random_task(episode_seeds(s, n)[i])``, the task of the same
+episode of ``grasper sim --sweep n --seed s``, so controllers compared on one seed see the
+same tasks. A controller is a weight set (version name or ``.npz`` path) or ``"reference"``
+(``controllers.reference_controller``, the non-recurrent baseline). With noise, the rig is
+a ``sim.noise.NoisyRig`` seeded by the episode's task seed, so every controller sees the
+same noise stream on the same task. Episodes run on ``workers`` processes, each loading a
+controller once.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import multiprocessing
+from dataclasses import dataclass
+from typing import Any
+
+REFERENCE = "reference"
+_LOADED: dict[str, Any] = {}
+
+
+@dataclass(frozen=True)
+class Episode:
+    controller: str
+    seed: int
+    position_mm: float = 0.0
+    force_n: float = 0.0
+    dropout: float = 0.0
+
+
+def _controller(name: str) -> Any:
+    if name not in _LOADED:
+        from controllers import GrasperController
+        from controllers.reference_controller import ReferenceController
+
+        _LOADED[name] = ReferenceController() if name == REFERENCE else GrasperController.load(name)
+    return _LOADED[name]
+
+
+def run_one(ep: Episode) -> dict[str, Any]:
+    """One episode as ``{"seed", "success", "reason", "sim_time_s"}``."""
+    from sim.episode import run_episode
+    from sim.noise import NoisyRig, SensorNoise
+    from sim.rig import SimRig
+    from sim.sweep import random_task
+
+    task = random_task(ep.seed)
+    noise = SensorNoise(ep.position_mm, ep.force_n, ep.dropout)
+    controller = _controller(ep.controller)
+
+    async def episode() -> Any:
+        plain = SimRig(task)
+        rig = NoisyRig(plain, noise, ep.seed)
+        try:
+            return await run_episode(rig, controller, task, keep_steps=False)
+        finally:
+            await rig.close()
+
+    result = asyncio.run(episode())
+    return {
+        "seed": ep.seed,
+        "success": result.success,
+        "reason": result.reason,
+        "sim_time_s": result.sim_time_s,
+    }
+
+
+def run_episodes(episodes: list[Episode], workers: int) -> list[dict[str, Any]]:
+    """Every episode's record, in the order given."""
+    if workers <= 1:
+        return [run_one(ep) for ep in episodes]
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        return pool.map(run_one, episodes, chunksize=4)
+
+
+def sweep_episodes(controller: str, n: int, seed: int, **noise: float) -> list[Episode]:
+    from sim.sweep import episode_seeds
+
+    return [Episode(controller, s, **noise) for s in episode_seeds(seed, n)]
+
+
+def success_rate(records: list[dict[str, Any]]) -> float:
+    return sum(r["success"] for r in records) / max(len(records), 1)
