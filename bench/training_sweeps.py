@@ -35,7 +35,13 @@ def _controller(name: str) -> Any:
         from controllers import GrasperController
         from controllers.reference_controller import ReferenceController
 
-        _LOADED[name] = ReferenceController() if name == REFERENCE else GrasperController.load(name)
+        # strict=False: a trained set that misses its specification still runs, so the
+        # closed loop of every seed is measured (the table reports its check).
+        _LOADED[name] = (
+            ReferenceController()
+            if name == REFERENCE
+            else GrasperController.load(name, strict=False)
+        )
     return _LOADED[name]
 
 

@@ -70,13 +70,14 @@ class Mix:
     edge: float = 0.0
     near: float = 0.7
     corners: float = 0.0
+    wide: float = 0.0
 
 
 def sample_readings(
     n: int, rng: np.random.Generator, th: Thresholds, mix: Mix | None = None
 ) -> FloatArray:
     """Raw readings (n, 12): positions in metres, forces in newtons, drawn as ``mix`` says."""
-    edge, near, corners = astuple(mix if mix is not None else Mix())
+    edge, near, corners, wide = astuple(mix if mix is not None else Mix())
     obj = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     tar = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     hover = np.array([0.0, 0.0, th.hover_m])
@@ -94,6 +95,9 @@ def sample_readings(
     offset[np.arange(n), axis] = dist * rng.choice([-1.0, 1.0], n)
     close = ref + offset
     anywhere = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
+    if wide > 0.0:
+        box = rng.uniform(ENCODABLE_LOWER, ENCODABLE_UPPER, (n, 3))
+        anywhere = np.where(rng.random((n, 1)) < wide, box, anywhere)
     grasper = np.where(rng.random((n, 1)) < near, close, anywhere)
     grasper = np.clip(grasper, ENCODABLE_LOWER, ENCODABLE_UPPER)
     extreme = rng.random((n, 1)) < corners

@@ -28,7 +28,7 @@ from torch import nn
 from controllers.sns import SNSNetwork
 
 BOUNDS = {
-    "conductance": (1e-4, 1e6),
+    "conductance": (1e-6, 1e6),
     "tau_s": (1e-3, 1e2),
     "range": (1e-6, 1e3),
 }

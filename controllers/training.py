@@ -64,6 +64,13 @@ class TrainingConfig:
     edge: float = 0.5
     """Fraction of training samples drawn beside a threshold (``controllers.sampling``)."""
     corners: float = 0.2
+    wide: float = 0.5
+    """Fraction of the gate and motor layers' grasper positions drawn over the whole
+    encodable box (the margin around the workspace included) rather than the workspace."""
+    binary_conductance: tuple[float, float] = (0.3, 3.0)
+    analog_conductance: tuple[float, float] = (1e-3, 1e-2)
+    """Log-uniform ranges of the random initial conductances: threshold layers, gate and
+    motor layers (whose specified maps are affine: small conductances start them so)."""
     """Fraction of the gate and motor layers' samples at workspace corners."""
     seed: int = 0
     init: Init = "random"
@@ -128,14 +135,18 @@ def from_module(module: SNSLayer, like: Layer) -> Layer:
     )
 
 
-def randomise(layer: Layer, rng: np.random.Generator) -> Layer:
-    """Random parameters inside the layer's masks: conductances log-uniform on 0.3..3,
-    reversal potentials and current gains normal, activation ranges log-uniform on 0.3..3
-    and, for neurons with a time constant, tau log-uniform on 0.05..2 s."""
+def randomise(
+    layer: Layer, rng: np.random.Generator, conductance: tuple[float, float] = (0.3, 3.0)
+) -> Layer:
+    """Random parameters inside the layer's masks: conductances log-uniform on the range
+    given, reversal potentials and current gains normal, activation ranges log-uniform on
+    0.3..3 and, for neurons with a time constant, tau log-uniform on 0.05..2 s."""
     m = layer.mask
-    conductance = m & ~_currents(layer)
-    g = np.exp(rng.uniform(np.log(0.3), np.log(3.0), m.shape)) * conductance
-    w = np.where(conductance, g * rng.normal(0.0, 3.0, m.shape), rng.normal(0.0, 1.0, m.shape))
+    synapses = m & ~_currents(layer)
+    lo, hi = np.log(conductance[0]), np.log(conductance[1])
+    g = np.exp(rng.uniform(lo, hi, m.shape)) * synapses
+    e = rng.normal(0.0, 3.0, m.shape)
+    w = np.where(synapses, g * e, rng.normal(0.0, 1.0, m.shape))
     e_lo = rng.normal(0.0, 0.3, layer.n)
     span = np.exp(rng.uniform(np.log(0.3), np.log(3.0), layer.n))
     tau = np.where(layer.tau > 0, np.exp(rng.uniform(np.log(0.05), np.log(2.0), layer.n)), 0.0)
@@ -184,7 +195,7 @@ class _Data:
         elif binary:
             mix = Mix(edge=cfg.edge)
         else:
-            mix = Mix(near=0.0, corners=cfg.corners)
+            mix = Mix(near=0.0, corners=cfg.corners, wide=cfg.wide)
         cols = layer_columns(n, rng, cfg.thresholds, mix)
         x, y = layer_arrays(layer.inputs, layer.neurons, layer.name, cols)
         self.x = torch.as_tensor(x)
@@ -236,6 +247,7 @@ def train_layer(
     # for the first part of training and then decays exponentially to lr * lr_final.
     logs = [module.rho_in, module.rho_rec, module.log_tau, module.log_range]
     additive = [module.W_in, module.W_rec, module.b, module.E_mid]
+    binary = layer.name in BINARY_LAYERS
     opt = torch.optim.Adam([{"params": additive}, {"params": logs}], lr=cfg.lr)
     steps = cfg.epochs * math.ceil(cfg.examples / cfg.batch)
     hold = cfg.hold * steps
@@ -243,7 +255,6 @@ def train_layer(
     def decay(k: int) -> float:
         return float(cfg.lr_final ** min(max(k - hold, 0.0) / max(steps - hold, 1.0), 1.0))
 
-    binary = layer.name in BINARY_LAYERS
     sched = torch.optim.lr_scheduler.LambdaLR(opt, [decay, (lambda k: 1.0) if binary else decay])
 
     losses: list[float] = []
@@ -303,7 +314,9 @@ def train_all(
         if layer.name not in cfg.layers:
             layers.append(layer)
             continue
-        start = randomise(layer, rng) if cfg.init == "random" else layer
+        binary = layer.name in BINARY_LAYERS
+        init_g = cfg.binary_conductance if binary else cfg.analog_conductance
+        start = randomise(layer, rng, init_g) if cfg.init == "random" else layer
         trained, report = train_layer(start, cfg, rng, progress)
         layers.append(trained)
         reports.append(report)

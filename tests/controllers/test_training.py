@@ -45,7 +45,7 @@ def test_training_moves_every_kind_of_parameter() -> None:
     cfg = TrainingConfig(examples=400, epochs=2, batch=100, window=10, layers=("motor",))
     layers, _ = train_all(cfg)
     motor = next(lay for lay in layers if lay.name == "motor")
-    start = randomise(analytic_layers()[-1], np.random.default_rng(0))
+    start = randomise(analytic_layers()[-1], np.random.default_rng(0), cfg.analog_conductance)
     for name in ("tau", "V", "E_lo", "E_hi", "b", "W"):
         assert not np.allclose(getattr(motor, name), getattr(start, name)), name
     assert np.all(motor.tau > 0) and np.all(motor.V >= 0) and np.all(motor.E_hi > motor.E_lo)
