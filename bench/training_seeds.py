@@ -4,10 +4,11 @@
     .venv/bin/python -m bench.training_seeds --seeds 0 1 --episodes 20 --workers 2
 
 For every seed: ``grasper train --init random --seed S`` at the Table 1 budget (the whole
-network, written to ``OUT/grasper-random-sS.npz`` with its record), then a randomised
-sweep of ``--episodes`` episodes on the tasks of ``grasper sim --sweep N --seed 0``; the
-hand-derived set runs the same tasks. Prints a markdown table (training wall time, the
-end-to-end figures of the record, sweep success) and writes ``OUT/training_seeds.json``.
+network, written to ``OUT/grasper-random-sS.npz`` with its record); then, once all are
+trained, a randomised sweep of ``--episodes`` episodes of each set on the tasks of
+``grasper sim --sweep N --seed 0``, the hand-derived set on the same tasks. Prints a
+markdown table (training wall time, the end-to-end figures of the record, sweep success)
+and writes ``OUT/training_seeds.json``.
 Training wall times are taken on whatever load the machine has: say it beside them.
 """
 
@@ -58,11 +59,13 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()[0]
     rows = []
-    hand = sweep("grasper", args.episodes, args.workers)
     for seed in args.seeds:
-        row = train_seed(seed, args.out)
+        rows.append(train_seed(seed, args.out))
+        print(json.dumps(rows[-1]), flush=True)
+    hand = sweep("grasper", args.episodes, args.workers)
+    print(json.dumps({"hand_derived": hand}), flush=True)
+    for row in rows:
         row.update(sweep(row["weights"], args.episodes, args.workers))
-        rows.append(row)
         print(json.dumps(row), flush=True)
     result = {"episodes": args.episodes, "load_at_start": load, "hand_derived": hand, "seeds": rows}
     (args.out / "training_seeds.json").write_text(json.dumps(result, indent=2))

@@ -9,6 +9,8 @@ specification to raw readings for end-to-end checks of an assembled network.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -33,6 +35,7 @@ from controllers.grasper_design import (
 
 FloatArray = NDArray[np.float64]
 Columns = dict[str, FloatArray]
+TargetFn = Callable[[Columns, Thresholds], Columns]
 
 
 def _point(r: Columns, who: str) -> FloatArray:
@@ -174,3 +177,12 @@ def reference_step(
     pos = POSITION_ORIGIN + POSITION_SPAN_M * act
     phase = phase_of(np.stack([cmd[c] for c in COMMANDS], axis=-1))
     return cmd, phase, np.concatenate([pos, motor["Jaw_c"][..., None] * JAW_MAX_MM], axis=-1)
+
+
+# Circuits added to the network (the grasp modes) register their specifications here.
+ADDED_TARGETS: list[TargetFn] = []
+"""Specifications of added circuits, applied in order after the grasper's own: each takes
+every column computed so far (readings, every layer's targets, ``<phase>@prev``) and
+returns its neurons' targets by name (it may also replace a target it changes, e.g. an
+interneuron it inhibits). ``sampling.layer_columns`` applies them, so the trainer trains
+any layer of a network whose neurons all have targets, with no change of its own."""

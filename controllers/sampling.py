@@ -15,6 +15,7 @@ from dataclasses import astuple, dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers import layer_targets
 from controllers.encoding import (
     ENCODABLE_LOWER,
     ENCODABLE_UPPER,
@@ -25,6 +26,7 @@ from controllers.encoding import (
     Thresholds,
     encode,
 )
+from controllers.errors import ParameterError
 from controllers.grasper_design import COMMANDS
 from controllers.layer_targets import (
     Columns,
@@ -157,6 +159,8 @@ def layer_columns(
     cols.update(inter_targets(now))
     cols.update(gate_targets(cols))
     cols.update(motor_targets(cols, th))
+    for targets in layer_targets.ADDED_TARGETS:
+        cols.update(targets(cols, th))
     return cols
 
 
@@ -170,6 +174,12 @@ def layer_arrays(
     s = encode(np.stack([cols[r] for r in READINGS], axis=-1))
     for i, r in enumerate(READINGS):
         lookup[r] = s[:, i]
+    missing = [c for c in (*layer_inputs, *layer_neurons) if c not in lookup and c not in cols]
+    if missing:
+        raise ParameterError(
+            f"layer {name}: no specification for {', '.join(missing)}; add a target "
+            "function to controllers.layer_targets.ADDED_TARGETS"
+        )
     x = np.stack([lookup[i] if i in lookup else cols[i] for i in layer_inputs], axis=-1)
     y = np.stack([cols[o] for o in layer_neurons], axis=-1)
     return x, y

@@ -185,14 +185,21 @@ class SNSLayer(nn.Module):
         Under a constant input the step is affine in h with a fixed point h* = num / den
         and a contraction alpha = tau / (tau + dt den), so h_t = h* + alpha^t (h0 - h*).
         """
-        if bool(self.mask_rec.any()):
-            raise ValueError("constant_input needs a layer without recurrent synapses")
-        num = self.b + x @ self.weights_in.T
-        den = 1.0 + x @ self.V_in.T
-        fixed = num / den
+        fixed, den = self._fixed_point(x)
         alpha = self.tau / (self.tau + self.dt * den)
         t = torch.arange(1, steps + 1, dtype=x.dtype)[None, :, None]
         return fixed[:, None, :] + alpha[:, None, :] ** t * (h0 - fixed)[:, None, :]
+
+    def fixed_point(self, x: torch.Tensor) -> torch.Tensor:
+        """The steady potentials (B, n) under inputs x (B, m) held constant: num / den."""
+        return self._fixed_point(x)[0]
+
+    def _fixed_point(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if bool(self.mask_rec.any()):
+            raise ValueError("a closed-form step needs a layer without recurrent synapses")
+        num = self.b + x @ self.weights_in.T
+        den = 1.0 + x @ self.V_in.T
+        return num / den, den
 
     def numpy_parameters(self) -> dict[str, np.ndarray]:
         """The physical parameters (tau, b, W, V, E_lo, E_hi of the inputs) as numpy arrays."""

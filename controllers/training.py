@@ -14,8 +14,11 @@ W, V, b, E_lo and E_hi, in the log parameterisation of ``controllers.sns_torch``
 For an algebraic layer (tau = 0) under a constant, teacher-forced input series every step
 of a window is identical (h_t depends on the inputs only), so its window loss equals one
 step's and the trainer evaluates it once: the same loss and gradient, without 49 copies.
-The motor layer (tau > 0) is unrolled over the full window from random initial states
-against the first-order lag the specification asks for.
+The motor layer (tau > 0) runs the full window (in closed form,
+``SNSLayer.constant_input``) from random initial states against the first-order lag the
+specification asks for, and its loss adds the window's limit (the fixed point) against
+the steady target: a neuron whose time constant grew too long early on barely leaves its
+initial state within the window, and only that term still teaches it its steady map.
 
 The loss is the squared error of the activity before clipping, made one-sided past the
 edge of the activation range: a label of 0 asks for a normalised potential <= 0, a label
@@ -215,6 +218,12 @@ class _Data:
             u = module(x.unsqueeze(1))[:, 0]
         else:
             u = module.constant_input(x, module.potential(self.h0[idx]), window)
+            # The window's limit too: with a time constant grown too long the window
+            # barely leaves h0, and only this term still teaches the steady map.
+            steady = module.fixed_point(x)
+            return one_sided_loss(module, u, self.y[idx]) + one_sided_loss(
+                module, steady, self.steady[idx]
+            )
         return one_sided_loss(module, u, self.y[idx])
 
     @torch.no_grad()
@@ -304,13 +313,17 @@ def layer_metrics(
 
 
 def train_all(
-    cfg: TrainingConfig, progress: ProgressFn | None = None
+    cfg: TrainingConfig,
+    progress: ProgressFn | None = None,
+    network: list[Layer] | None = None,
 ) -> tuple[list[Layer], list[LayerReport]]:
-    """Train the configured layers (the others keep their analytic parameters)."""
+    """Train the configured layers of ``network`` (default: the grasper's hand-derived
+    layers, e.g. with a grasp mode's circuit added); the others keep their parameters.
+    Every neuron of a trained layer needs a target in ``controllers.layer_targets``."""
     torch.set_num_threads(1)
     rng = np.random.default_rng(cfg.seed)
     layers, reports = [], []
-    for layer in analytic_layers(cfg.thresholds):
+    for layer in network if network is not None else analytic_layers(cfg.thresholds):
         if layer.name not in cfg.layers:
             layers.append(layer)
             continue
