@@ -6,9 +6,9 @@
 Every controller runs the same randomised tasks (sweep seed 0) at every noise level, the
 rig's observations passed through ``sim.noise.NoisyRig`` seeded by the task, so all
 controllers see the same noise on the same task. Controllers: the hand-derived SNS
-(``grasper``), the shipped trained SNS (``grasper-trained``) and ``reference``, the
-specification run without neurons (``controllers.reference_controller``: exact
-thresholds, no motor time constant). Prints a markdown table, writes the figures as JSON
+(``grasper``), the shipped trained SNS (``grasper-trained``, or ``--trained FILE``) and
+``reference``, the specification run without neurons (``controllers.reference_controller``:
+exact thresholds, no motor time constant). Prints a markdown table, writes the figures as JSON
 (``--json``) and the plot (``--plot``).
 """
 
@@ -36,13 +36,14 @@ def label(level: dict[str, float]) -> str:
     return f"{level['position_mm']:g} mm, {level['force_n']:g} N, {100 * level['dropout']:g} %"
 
 
-def measure(episodes: int, levels: list[int], workers: int) -> list[dict[str, Any]]:
+def measure(episodes: int, levels: list[int], workers: int, trained: str) -> list[dict[str, Any]]:
     rows = []
     for k in levels:
         level = LEVELS[k]
         row: dict[str, Any] = {"level": k, **level}
         for name in CONTROLLERS:
-            records = run_episodes(sweep_episodes(name, episodes, 0, **level), workers)
+            which = trained if name == "grasper-trained" else name
+            records = run_episodes(sweep_episodes(which, episodes, 0, **level), workers)
             row[name] = success_rate(records)
             row[f"{name}_failures"] = sorted({str(r["reason"]).split(" after ")[0]
                                               for r in records if not r["success"]})  # fmt: skip
@@ -78,8 +79,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--trained", default="grasper-trained", help="the trained set to run")
     args = parser.parse_args()
-    rows = measure(args.episodes, args.levels, args.workers)
+    rows = measure(args.episodes, args.levels, args.workers, args.trained)
     if args.json is not None:
         args.json.write_text(json.dumps({"episodes": args.episodes, "rows": rows}, indent=2))
     if args.plot is not None:
