@@ -102,3 +102,17 @@ def test_every_shipped_version_drives_a_pick_and_place(version: object) -> None:
     ctl = GrasperController.load(version.name)  # type: ignore[attr-defined]
     trace = run_pick_and_place(ctl, *PAPER_TASK)
     assert phase_order(trace.phases) == list(range(1, 10))
+
+
+def test_the_shipped_trained_set_was_learned_from_random_conductances() -> None:
+    version = next(v for v in list_versions() if v.name == "grasper-trained")
+    training = version.record["training"]
+    assert training["init"] == "random"
+    budget = {k: training[k] for k in ("examples", "window", "batch", "epochs")}
+    assert budget == {"examples": 10000, "window": 50, "batch": 200, "epochs": 50}
+    layers, _ = load_layers(version.path)
+    for trained, design in zip(layers, analytic_layers(), strict=True):
+        assert trained.neurons == design.neurons
+        assert not np.allclose(trained.W, design.W), trained.name
+        info = version.record["layers"][trained.name]
+        assert len(info["train_loss"]) == 50 and info["val_error"][-1] < info["val_error"][0]
