@@ -2,6 +2,7 @@
 
     .venv/bin/python -m bench.training_seeds --out /tmp/seeds      # seeds 0-4, 200 episodes
     .venv/bin/python -m bench.training_seeds --seeds 0 1 --episodes 20 --workers 2
+    .venv/bin/python -m bench.training_seeds --out /tmp/seeds --reuse   # sweeps only
 
 For every seed: ``grasper train --init random --seed S`` at the Table 1 budget (the whole
 network, written to ``OUT/grasper-random-sS.npz`` with its record); then, once all are
@@ -23,15 +24,19 @@ from typing import Any
 from bench.training_sweeps import run_episodes, success_rate, sweep_episodes
 
 
-def train_seed(seed: int, out: Path) -> dict[str, Any]:
+def train_seed(seed: int, out: Path, reuse: bool) -> dict[str, Any]:
     from controllers.training import TrainingConfig
     from controllers.weight_records import train_and_save
 
-    record = train_and_save(TrainingConfig(seed=seed), out / f"grasper-random-s{seed}.npz")
+    weights = out / f"grasper-random-s{seed}.npz"
+    if reuse:
+        record = json.loads(weights.with_suffix(".json").read_text())
+    else:
+        record = train_and_save(TrainingConfig(seed=seed), weights)
     e2e = record["end_to_end"]
     return {
         "seed": seed,
-        "weights": record["weights_file"],
+        "weights": str(weights),
         "training_wall_s": record["training_wall_s"],
         "specification_passed": record["specification"]["passed"],
         "phase_accuracy": e2e["phase_accuracy"],
@@ -55,12 +60,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("bench-training-seeds"))
+    parser.add_argument(
+        "--reuse", action="store_true", help="sweep the sets already trained in --out"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()[0]
     rows = []
     for seed in args.seeds:
-        rows.append(train_seed(seed, args.out))
+        rows.append(train_seed(seed, args.out, args.reuse))
         print(json.dumps(rows[-1]), flush=True)
     hand = sweep("grasper", args.episodes, args.workers)
     print(json.dumps({"hand_derived": hand}), flush=True)

@@ -56,21 +56,40 @@ def run_one(ep: Episode) -> dict[str, Any]:
     noise = SensorNoise(ep.position_mm, ep.force_n, ep.dropout)
     controller = _controller(ep.controller)
 
-    async def episode() -> Any:
+    async def episode() -> tuple[Any, str | None]:
         plain = SimRig(task)
         rig = NoisyRig(plain, noise, ep.seed)
         try:
-            return await run_episode(rig, controller, task, keep_steps=False)
+            result = await run_episode(rig, controller, task, keep_steps=False)
+            reason = result.reason
+            if reason is not None and reason.startswith(NOT_RESTING):
+                # The runner judged the release on the (noisy) forces it was fed; judge it
+                # on the true ones of the same final state instead.
+                reason = _resting_failure(await plain.read(), task.target_position[2])
+            return result, reason
         finally:
             await rig.close()
 
-    result = asyncio.run(episode())
+    result, reason = asyncio.run(episode())
     return {
         "seed": ep.seed,
-        "success": result.success,
-        "reason": result.reason,
+        "success": reason is None,
+        "reason": reason,
         "sim_time_s": result.sim_time_s,
     }
+
+
+NOT_RESTING = "object not resting on the platform"
+
+
+def _resting_failure(obs: Any, target_z: float) -> str | None:
+    """The runner's resting check (``sim.episode``) on the true contact forces."""
+    from sim.episode import REST_TOLERANCE_M
+
+    forces = sum(obs.contact_forces)
+    if abs(obs.object_position[2] - target_z) > REST_TOLERANCE_M or forces >= 0.5:
+        return f"{NOT_RESTING} (true contact forces {forces:.1f} N)"
+    return None
 
 
 def run_episodes(episodes: list[Episode], workers: int) -> list[dict[str, Any]]:
