@@ -52,7 +52,8 @@ def measure(episodes: int, levels: list[int], workers: int, trained: str) -> lis
     return rows
 
 
-def plot(rows: list[dict[str, Any]], episodes: int, path: Path) -> None:
+def plot(rows: list[dict[str, Any]], tasks: str, path: Path) -> None:
+    """Success against noise level, one line per controller; ``tasks`` names the sample."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,7 +65,7 @@ def plot(rows: list[dict[str, Any]], episodes: int, path: Path) -> None:
         ax.plot(x, [100 * r[name] for r in rows], style, label=name)
     ax.set_xticks(x, [label(LEVELS[k]).replace(", ", "\n") for k in x], fontsize=8)
     ax.set(xlabel="noise: position sd, force sd, dropped readings", ylabel="success, %")
-    ax.set_title(f"success against sensor noise ({episodes} randomised tasks per point)")
+    ax.set_title(f"success against sensor noise ({tasks} randomised tasks per point)")
     ax.set_ylim(0, 102)
     ax.legend()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -85,7 +86,7 @@ def main() -> None:
     if args.json is not None:
         args.json.write_text(json.dumps({"episodes": args.episodes, "rows": rows}, indent=2))
     if args.plot is not None:
-        plot(rows, args.episodes, args.plot)
+        plot(rows, str(args.episodes), args.plot)
     print(f"\n{args.episodes} episodes per cell (sweep seed 0)\n")
     print("| noise (position sd, force sd, dropped) | " + " | ".join(CONTROLLERS) + " |")
     print("| --- |" + " --- |" * len(CONTROLLERS))
