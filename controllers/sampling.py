@@ -66,7 +66,9 @@ class Mix:
     positions are independent and their difference is learned fastest. ``corners`` is the
     fraction of situations with grasper, object and target all at corners (of the encodable
     box for the grasper, of the workspace for object and target), the
-    largest displacements, where a relay's off state is hardest to keep.
+    largest displacements, where a relay's off state is hardest to keep. ``wide`` is the
+    fraction of the grasper positions drawn "anywhere" that are drawn over the whole
+    encodable box rather than the workspace (the gate and motor layers train with half).
     """
 
     edge: float = 0.0
