@@ -5,8 +5,9 @@ specified outputs of the layers before it, ``controllers.sampling``) against its
 outputs (``controllers.layer_targets``), with Adam and a cosine-decayed step size. Layers
 start from random conductances inside the synapse masks of the design (``init="random"``,
 the paper's setting) or from the hand-derived conductances of
-``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The epoch with the
-the last epoch is kept (the step size has decayed by then).
+``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The last epoch is
+kept (the step size has decayed by then). The threshold layers start from conductances
+of 0.3..3, the gate and motor layers, whose specified maps are affine, from 0.001..0.01.
 
 What is trained: tau (the motor layer; every other layer is algebraic by specification),
 W, V, b, E_lo and E_hi, in the log parameterisation of ``controllers.sns_torch``.
