@@ -15,6 +15,7 @@ from dataclasses import astuple, dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers import layer_targets
 from controllers.encoding import (
     ENCODABLE_LOWER,
     ENCODABLE_UPPER,
@@ -25,6 +26,7 @@ from controllers.encoding import (
     Thresholds,
     encode,
 )
+from controllers.errors import ParameterError
 from controllers.grasper_design import COMMANDS
 from controllers.layer_targets import (
     Columns,
@@ -64,19 +66,22 @@ class Mix:
     positions are independent and their difference is learned fastest. ``corners`` is the
     fraction of situations with grasper, object and target all at corners (of the encodable
     box for the grasper, of the workspace for object and target), the
-    largest displacements, where a relay's off state is hardest to keep.
+    largest displacements, where a relay's off state is hardest to keep. ``wide`` is the
+    fraction of the grasper positions drawn "anywhere" that are drawn over the whole
+    encodable box rather than the workspace (the gate and motor layers train with half).
     """
 
     edge: float = 0.0
     near: float = 0.7
     corners: float = 0.0
+    wide: float = 0.0
 
 
 def sample_readings(
     n: int, rng: np.random.Generator, th: Thresholds, mix: Mix | None = None
 ) -> FloatArray:
     """Raw readings (n, 12): positions in metres, forces in newtons, drawn as ``mix`` says."""
-    edge, near, corners = astuple(mix if mix is not None else Mix())
+    edge, near, corners, wide = astuple(mix if mix is not None else Mix())
     obj = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     tar = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
     hover = np.array([0.0, 0.0, th.hover_m])
@@ -94,6 +99,9 @@ def sample_readings(
     offset[np.arange(n), axis] = dist * rng.choice([-1.0, 1.0], n)
     close = ref + offset
     anywhere = rng.uniform(WORKSPACE_LOWER, WORKSPACE_UPPER, (n, 3))
+    if wide > 0.0:
+        box = rng.uniform(ENCODABLE_LOWER, ENCODABLE_UPPER, (n, 3))
+        anywhere = np.where(rng.random((n, 1)) < wide, box, anywhere)
     grasper = np.where(rng.random((n, 1)) < near, close, anywhere)
     grasper = np.clip(grasper, ENCODABLE_LOWER, ENCODABLE_UPPER)
     extreme = rng.random((n, 1)) < corners
@@ -153,6 +161,8 @@ def layer_columns(
     cols.update(inter_targets(now))
     cols.update(gate_targets(cols))
     cols.update(motor_targets(cols, th))
+    for targets in layer_targets.ADDED_TARGETS:
+        cols.update(targets(cols, th))
     return cols
 
 
@@ -166,6 +176,12 @@ def layer_arrays(
     s = encode(np.stack([cols[r] for r in READINGS], axis=-1))
     for i, r in enumerate(READINGS):
         lookup[r] = s[:, i]
+    missing = [c for c in (*layer_inputs, *layer_neurons) if c not in lookup and c not in cols]
+    if missing:
+        raise ParameterError(
+            f"layer {name}: no specification for {', '.join(missing)}; add a target "
+            "function to controllers.layer_targets.ADDED_TARGETS"
+        )
     x = np.stack([lookup[i] if i in lookup else cols[i] for i in layer_inputs], axis=-1)
     y = np.stack([cols[o] for o in layer_neurons], axis=-1)
     return x, y

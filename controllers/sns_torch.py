@@ -28,7 +28,7 @@ from torch import nn
 from controllers.sns import SNSNetwork
 
 BOUNDS = {
-    "conductance": (1e-4, 1e6),
+    "conductance": (1e-6, 1e6),
     "tau_s": (1e-3, 1e2),
     "range": (1e-6, 1e3),
 }
@@ -177,6 +177,29 @@ class SNSLayer(nn.Module):
             h = (tau * h + self.dt * num) / (tau + self.dt * den)
             states.append(h)
         return torch.stack(states, dim=1)
+
+    def constant_input(self, x: torch.Tensor, h0: torch.Tensor, steps: int) -> torch.Tensor:
+        """Potentials (B, steps, n) for inputs x (B, m) held constant, from h0: ``forward``
+        of the repeated input in closed form (layers without recurrent synapses only).
+
+        Under a constant input the step is affine in h with a fixed point h* = num / den
+        and a contraction alpha = tau / (tau + dt den), so h_t = h* + alpha^t (h0 - h*).
+        """
+        fixed, den = self._fixed_point(x)
+        alpha = self.tau / (self.tau + self.dt * den)
+        t = torch.arange(1, steps + 1, dtype=x.dtype)[None, :, None]
+        return fixed[:, None, :] + alpha[:, None, :] ** t * (h0 - fixed)[:, None, :]
+
+    def fixed_point(self, x: torch.Tensor) -> torch.Tensor:
+        """The steady potentials (B, n) under inputs x (B, m) held constant: num / den."""
+        return self._fixed_point(x)[0]
+
+    def _fixed_point(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if bool(self.mask_rec.any()):
+            raise ValueError("a closed-form step needs a layer without recurrent synapses")
+        num = self.b + x @ self.weights_in.T
+        den = 1.0 + x @ self.V_in.T
+        return num / den, den
 
     def numpy_parameters(self) -> dict[str, np.ndarray]:
         """The physical parameters (tau, b, W, V, E_lo, E_hi of the inputs) as numpy arrays."""

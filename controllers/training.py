@@ -5,8 +5,9 @@ specified outputs of the layers before it, ``controllers.sampling``) against its
 outputs (``controllers.layer_targets``), with Adam and a cosine-decayed step size. Layers
 start from random conductances inside the synapse masks of the design (``init="random"``,
 the paper's setting) or from the hand-derived conductances of
-``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The epoch with the
-the last epoch is kept (the step size has decayed by then).
+``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The last epoch is
+kept (the step size has decayed by then). The threshold layers start from conductances
+of 0.3..3, the gate and motor layers, whose specified maps are affine, from 0.001..0.01.
 
 What is trained: tau (the motor layer; every other layer is algebraic by specification),
 W, V, b, E_lo and E_hi, in the log parameterisation of ``controllers.sns_torch``.
@@ -14,8 +15,11 @@ W, V, b, E_lo and E_hi, in the log parameterisation of ``controllers.sns_torch``
 For an algebraic layer (tau = 0) under a constant, teacher-forced input series every step
 of a window is identical (h_t depends on the inputs only), so its window loss equals one
 step's and the trainer evaluates it once: the same loss and gradient, without 49 copies.
-The motor layer (tau > 0) is unrolled over the full window from random initial states
-against the first-order lag the specification asks for.
+The motor layer (tau > 0) runs the full window (in closed form,
+``SNSLayer.constant_input``) from random initial states against the first-order lag the
+specification asks for, and its loss adds the window's limit (the fixed point) against
+the steady target: a neuron whose time constant grew too long early on barely leaves its
+initial state within the window, and only that term still teaches it its steady map.
 
 The loss is the squared error of the activity before clipping, made one-sided past the
 edge of the activation range: a label of 0 asks for a normalised potential <= 0, a label
@@ -64,6 +68,13 @@ class TrainingConfig:
     edge: float = 0.5
     """Fraction of training samples drawn beside a threshold (``controllers.sampling``)."""
     corners: float = 0.2
+    wide: float = 0.5
+    """Fraction of the gate and motor layers' grasper positions drawn over the whole
+    encodable box (the margin around the workspace included) rather than the workspace."""
+    binary_conductance: tuple[float, float] = (0.3, 3.0)
+    analog_conductance: tuple[float, float] = (1e-3, 1e-2)
+    """Log-uniform ranges of the random initial conductances: threshold layers, gate and
+    motor layers (whose specified maps are affine: small conductances start them so)."""
     """Fraction of the gate and motor layers' samples at workspace corners."""
     seed: int = 0
     init: Init = "random"
@@ -128,14 +139,18 @@ def from_module(module: SNSLayer, like: Layer) -> Layer:
     )
 
 
-def randomise(layer: Layer, rng: np.random.Generator) -> Layer:
-    """Random parameters inside the layer's masks: conductances log-uniform on 0.3..3,
-    reversal potentials and current gains normal, activation ranges log-uniform on 0.3..3
-    and, for neurons with a time constant, tau log-uniform on 0.05..2 s."""
+def randomise(
+    layer: Layer, rng: np.random.Generator, conductance: tuple[float, float] = (0.3, 3.0)
+) -> Layer:
+    """Random parameters inside the layer's masks: conductances log-uniform on the range
+    given, reversal potentials and current gains normal, activation ranges log-uniform on
+    0.3..3 and, for neurons with a time constant, tau log-uniform on 0.05..2 s."""
     m = layer.mask
-    conductance = m & ~_currents(layer)
-    g = np.exp(rng.uniform(np.log(0.3), np.log(3.0), m.shape)) * conductance
-    w = np.where(conductance, g * rng.normal(0.0, 3.0, m.shape), rng.normal(0.0, 1.0, m.shape))
+    synapses = m & ~_currents(layer)
+    lo, hi = np.log(conductance[0]), np.log(conductance[1])
+    g = np.exp(rng.uniform(lo, hi, m.shape)) * synapses
+    e = rng.normal(0.0, 3.0, m.shape)
+    w = np.where(synapses, g * e, rng.normal(0.0, 1.0, m.shape))
     e_lo = rng.normal(0.0, 0.3, layer.n)
     span = np.exp(rng.uniform(np.log(0.3), np.log(3.0), layer.n))
     tau = np.where(layer.tau > 0, np.exp(rng.uniform(np.log(0.05), np.log(2.0), layer.n)), 0.0)
@@ -184,7 +199,7 @@ class _Data:
         elif binary:
             mix = Mix(edge=cfg.edge)
         else:
-            mix = Mix(near=0.0, corners=cfg.corners)
+            mix = Mix(near=0.0, corners=cfg.corners, wide=cfg.wide)
         cols = layer_columns(n, rng, cfg.thresholds, mix)
         x, y = layer_arrays(layer.inputs, layer.neurons, layer.name, cols)
         self.x = torch.as_tensor(x)
@@ -203,8 +218,13 @@ class _Data:
         if self.h0 is None:
             u = module(x.unsqueeze(1))[:, 0]
         else:
-            h0 = module.potential(self.h0[idx])
-            u = module(x.unsqueeze(1).expand(-1, window, -1), h0)
+            u = module.constant_input(x, module.potential(self.h0[idx]), window)
+            # The window's limit too: with a time constant grown too long the window
+            # barely leaves h0, and only this term still teaches the steady map.
+            steady = module.fixed_point(x)
+            return one_sided_loss(module, u, self.y[idx]) + one_sided_loss(
+                module, steady, self.steady[idx]
+            )
         return one_sided_loss(module, u, self.y[idx])
 
     @torch.no_grad()
@@ -214,7 +234,7 @@ class _Data:
         if self.h0 is None:
             act, label = module.activity(module(x)[:, 0]), self.steady
         else:
-            u = module(x.expand(-1, self.y.shape[1], -1), module.potential(self.h0))
+            u = module.constant_input(self.x, module.potential(self.h0), self.y.shape[1])
             act, label = module.activity(u), self.y
         if self.binary:
             return float(((act > 0.5) != (label > 0.5)).double().mean())
@@ -237,6 +257,7 @@ def train_layer(
     # for the first part of training and then decays exponentially to lr * lr_final.
     logs = [module.rho_in, module.rho_rec, module.log_tau, module.log_range]
     additive = [module.W_in, module.W_rec, module.b, module.E_mid]
+    binary = layer.name in BINARY_LAYERS
     opt = torch.optim.Adam([{"params": additive}, {"params": logs}], lr=cfg.lr)
     steps = cfg.epochs * math.ceil(cfg.examples / cfg.batch)
     hold = cfg.hold * steps
@@ -244,7 +265,6 @@ def train_layer(
     def decay(k: int) -> float:
         return float(cfg.lr_final ** min(max(k - hold, 0.0) / max(steps - hold, 1.0), 1.0))
 
-    binary = layer.name in BINARY_LAYERS
     sched = torch.optim.lr_scheduler.LambdaLR(opt, [decay, (lambda k: 1.0) if binary else decay])
 
     losses: list[float] = []
@@ -294,17 +314,23 @@ def layer_metrics(
 
 
 def train_all(
-    cfg: TrainingConfig, progress: ProgressFn | None = None
+    cfg: TrainingConfig,
+    progress: ProgressFn | None = None,
+    network: list[Layer] | None = None,
 ) -> tuple[list[Layer], list[LayerReport]]:
-    """Train the configured layers (the others keep their analytic parameters)."""
+    """Train the configured layers of ``network`` (default: the grasper's hand-derived
+    layers, e.g. with a grasp mode's circuit added); the others keep their parameters.
+    Every neuron of a trained layer needs a target in ``controllers.layer_targets``."""
     torch.set_num_threads(1)
     rng = np.random.default_rng(cfg.seed)
     layers, reports = [], []
-    for layer in analytic_layers(cfg.thresholds):
+    for layer in network if network is not None else analytic_layers(cfg.thresholds):
         if layer.name not in cfg.layers:
             layers.append(layer)
             continue
-        start = randomise(layer, rng) if cfg.init == "random" else layer
+        binary = layer.name in BINARY_LAYERS
+        init_g = cfg.binary_conductance if binary else cfg.analog_conductance
+        start = randomise(layer, rng, init_g) if cfg.init == "random" else layer
         trained, report = train_layer(start, cfg, rng, progress)
         layers.append(trained)
         reports.append(report)
