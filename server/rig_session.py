@@ -151,7 +151,7 @@ class RigSession(RigProcessState):
             busy = self._active or (self._queue[0] if self._queue else None)
         if busy is not None and not queue:
             raise RigBusy(
-                f"rig {self.kind!r} is running trial {busy.trial_id}; retry when it is"
+                f"rig {self.kind!r} is running {_job_name(busy.trial_id)}; retry when it is"
                 " done, or pass queue: true",
                 running_trial_id=busy.trial_id,
             )
@@ -298,6 +298,16 @@ class RigSession(RigProcessState):
             await asyncio.to_thread(self._link.close, reason)
         if active is not None and not active.done.done():
             self._lose(active, reason, "interrupted")
+
+
+def _job_name(job_id: int) -> str:
+    """What holds the rig, by its session id (trials > 0, reconnect 0, calibration runs
+    -1..-2**32, bring-up controls below)."""
+    if job_id > 0:
+        return f"trial {job_id}"
+    if job_id == 0:
+        return "a reconnect"
+    return "a calibration run" if job_id > -(2**32) else "a bring-up control"
 
 
 def _named(exc: BaseException) -> str:
