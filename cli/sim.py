@@ -84,16 +84,27 @@ def _sweep(
     harm: Harm,
     plot: Path | None,
     force_sensing: ForceSensing,
+    controller: str,
 ) -> None:
     """One sweep per mode on the same tasks; JSON: the summary (several modes: by name)."""
+    from experiments.errors import InvalidExperiment
     from experiments.sweep import run_sweep
 
-    results = {
-        m.name: run_sweep(
-            n, seed=seed, workers=workers, grasp_mode=m, harm=harm, force_sensing=force_sensing
-        )
-        for m in modes
-    }
+    try:
+        results = {
+            m.name: run_sweep(
+                n,
+                seed=seed,
+                workers=workers,
+                grasp_mode=m,
+                harm=harm,
+                force_sensing=force_sensing,
+                controller=controller,
+            )
+            for m in modes
+        }
+    except InvalidExperiment as exc:
+        _fail(str(exc))
     summaries = {name: r.summary() for name, r in results.items()}
     if plot is not None:
         from experiments.mode_plot import plot_modes
@@ -266,9 +277,7 @@ def sim(
         from controllers.grasp_modes import GRASP_MODES
 
         modes = [replace(mode, name=name) for name in GRASP_MODES] if compare_modes else [mode]
-        if controller_version != "grasper":
-            _fail("--controller applies to single episodes; sweeps run the default controller")
-        _sweep(sweep, seed, workers, as_json, modes, harm, plot, sensing)
+        _sweep(sweep, seed, workers, as_json, modes, harm, plot, sensing, controller_version)
         return
     import asyncio
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from controllers.grasp_modes import GraspMode
+from controllers.versions import DEFAULT_VERSION
 from experiments.config import ExperimentConfig
 from experiments.grasp_settings import GraspSettings
 from experiments.jobs import jobs_for
@@ -29,6 +30,7 @@ class SweepResult:
     workers: int
     failures: Counter[str] = field(default_factory=Counter)
     grasp_mode: dict[str, Any] = field(default_factory=lambda: {"name": "original"})
+    controller: dict[str, Any] = field(default_factory=lambda: {"name": DEFAULT_VERSION})
 
     @property
     def success_rate(self) -> float:
@@ -44,6 +46,7 @@ class SweepResult:
         return {
             "episodes": len(self.episodes),
             "grasp_mode": self.grasp_mode,
+            "controller": self.controller,
             "success_rate": self.success_rate,
             "crushed_rate": sum(e.get("crushed", False) for e in self.episodes) / n,
             "peak_grip_force_mean_n": round(sum(peaks) / len(peaks), 3),
@@ -68,17 +71,20 @@ def run_sweep(
     grasp_mode: GraspMode | None = None,
     harm: Harm = NO_HARM,
     force_sensing: ForceSensing = "contact",
+    controller: str = DEFAULT_VERSION,
 ) -> SweepResult:
     """Run ``n`` random episodes on ``workers`` local processes in ``grasp_mode``, every
-    object made fragile or deformable by ``harm``, the controller reading the jaw forces
-    ``force_sensing`` gives; episodes in index order."""
+    object made fragile or deformable by ``harm``, the controller version ``controller``
+    reading the jaw forces ``force_sensing`` gives; episodes in index order.
+    ``InvalidExperiment`` (before anything runs) if the controller cannot be found."""
     crush, yield_force = harm
     grasp = GraspSettings(
         mode=GraspMode() if grasp_mode is None else grasp_mode,
         force_sensing=force_sensing,
         crush_force_n=crush if isinstance(crush, tuple) or crush is None else (crush, crush),
         yield_force_n=yield_force,
-    )
+        controller=controller,
+    ).pinned()
     config = replace(ExperimentConfig.from_dict({"episodes": n, "seed": seed}), grasp=grasp)
     engine = make_engine("local", workers)
     records: list[dict[str, Any]] = []
@@ -86,7 +92,10 @@ def run_sweep(
     engine.run(jobs_for(config), records.append, lambda: False)
     records.sort(key=lambda r: r["index"])
     mode = {"name": "original"} if grasp_mode is None else grasp_mode.to_dict()
-    result = SweepResult(records, time.perf_counter() - start, workers, grasp_mode=mode)
+    wall = time.perf_counter() - start
+    result = SweepResult(
+        records, wall, workers, grasp_mode=mode, controller=grasp.controller_dict()
+    )
     for r in records:
         if not r["success"]:
             result.failures[r["failure_cause"] or "unknown"] += 1

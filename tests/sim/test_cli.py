@@ -73,3 +73,18 @@ def test_sweep_reports_rate_and_failures_as_json() -> None:
     assert summary["episodes"] == 4 and summary["workers"] == 2
     assert 0.0 <= summary["success_rate"] <= 1.0
     assert isinstance(summary["failures"], dict)
+
+
+@pytest.mark.slow
+def test_a_sweep_runs_the_controller_version_it_is_given_and_records_it() -> None:
+    from controllers.versions import resolve
+    from controllers.weights_io import sha256_of
+
+    done = _grasper("sim", "--sweep", "2", "--seed", "5", "--workers", "1", "--json",
+                    "--controller", "grasper-trained")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    controller = json.loads(done.stdout)["controller"]
+    shipped = sha256_of(resolve("grasper-trained"))
+    assert controller == {"name": "grasper-trained", "sha256": shipped}
+    unknown = _grasper("sim", "--sweep", "2", "--controller", "no-such-version")
+    assert unknown.returncode == 2 and "no-such-version" in unknown.stderr
