@@ -9,9 +9,6 @@ reports the rig disconnected, retries with backoff and reconnects without a rest
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -23,30 +20,7 @@ from pydantic import ValidationError
 
 from harness.server_process import ServerProcess
 from server.settings import ServerSettings
-
-
-class Firmwares:
-    """``grasper virtual-rig`` in its own process (the boards, as far as the server knows)."""
-
-    def __init__(self) -> None:
-        self.process = subprocess.Popen(
-            [sys.executable, "-c", "from cli.main import app; app()", "virtual-rig"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        assert self.process.stdout is not None
-        self.ports: dict[str, str] = json.loads(self.process.stdout.readline())
-
-    def arm(self, spec: str) -> None:
-        assert self.process.stdin is not None and self.process.stdout is not None
-        self.process.stdin.write(spec + "\n")
-        self.process.stdin.flush()
-        assert json.loads(self.process.stdout.readline())["armed"] is True
-
-    def unplug(self) -> None:
-        self.process.terminate()
-        self.process.wait(10)
+from tests.server.hardware_process import Firmwares
 
 
 @pytest.fixture
@@ -55,7 +29,7 @@ def boards() -> Iterator[list[Firmwares]]:
     yield started
     for firmwares in started:
         if firmwares.process.poll() is None:
-            firmwares.unplug()
+            firmwares.stop()
 
 
 def point(links: dict[str, Path], targets: dict[str, str]) -> None:
@@ -101,7 +75,7 @@ def test_an_unplugged_rig_is_reported_and_reconnected_with_backoff_when_it_is_ba
         with server.client() as c:
             wait_for("the start-up connect", lambda: hardware_rig(c)["connected"], 60)
 
-            boards[0].unplug()
+            boards[0].stop()  # unplugged: its ptys vanish
             for link in links.values():
                 link.unlink()
             boards.append(Firmwares())  # the board that will be plugged in: new ptys
