@@ -239,8 +239,9 @@ async function start(event) {
     force_sensing: f.get("force_sensing"),
     controller: f.get("controller"),
   };
-  for (const name of state.modeParameters) {
-    if (f.get(name) !== "") body.grasp_mode[name] = Number(f.get(name));
+  for (const name of state.modeParameters) {  // the page's fields; the others keep their defaults
+    const value = f.get(name);
+    if (value !== null && value !== "") body.grasp_mode[name] = Number(value);
   }
   if (f.get("crush_lo") !== "" || f.get("crush_hi") !== "") body.crush_force_n = [Number(f.get("crush_lo")), Number(f.get("crush_hi"))];
   if (f.get("yield_force_n") !== "") body.yield_force_n = Number(f.get("yield_force_n"));
