@@ -93,7 +93,8 @@ def test_a_trial_from_the_form_records_its_grasp_mode_and_controller_version(
     server = ServerProcess(tmp_path / "log.sqlite", env=env).start()
     try:
         page.goto(server.url)
-        expect(page.locator("select[name=controller] option")).to_have_count(2)
+        shipped = len(list(WEIGHTS_DIR.glob("*.npz")))  # and the user's "mine"
+        expect(page.locator("select[name=controller] option")).to_have_count(shipped + 1)
         expect(page.locator("select[name=controller]")).to_have_value("grasper")
         speed = page.locator("input[name=closing_speed_mm_s]")
         expect(speed).to_be_hidden()
