@@ -99,9 +99,12 @@ def test_an_unplugged_rig_is_reported_and_reconnected_with_backoff_when_it_is_ba
             point(links, boards[1].ports)  # replugged: new pseudo-terminals, the same names
             wait_for("the reconnect", lambda: events(c)[0]["kind"] == "reconnected", 60)
             assert hardware_rig(c)["connected"]
-            kinds = [e["kind"] for e in events(c)]
+            # the watcher's own events, newest first (connections and faults come between)
+            replug = ("reconnected", "reconnect_failed", "unplugged", "estop")
+            kinds = [e["kind"] for e in events(c) if e["kind"] in replug]
             assert kinds[0] == "reconnected" and kinds[-2:] == ["unplugged", "estop"], kinds
             assert set(kinds[1:-2]) == {"reconnect_failed"}, kinds
+            assert "connected" in [e["kind"] for e in events(c)]  # the board's dialect again
             assert "grasper-gantry" in events(c)[0]["detail"]
             assert hardware_rig(c)["last_error"] is None
 
