@@ -29,7 +29,7 @@ from devices.regulator.driver import Pressures, SentFrame
 from devices.regulator.protocol import Port
 from devices.rig import Rig
 from server.errors import BringupFailed, BringupRefused, ServerError
-from server.rig_jobs import JobContext, ResultJob
+from server.rig_jobs import BRINGUP_JOB_IDS_BELOW, JobContext, ResultJob
 from server.rig_providers import RigProvider, VirtualProvider
 from sim.task import TaskSpec
 
@@ -43,7 +43,7 @@ _ids = itertools.count(1)
 
 def next_job_id() -> int:
     """A session job id below every calibration run's (those are -1 .. -2**31)."""
-    return -(2**32 + next(_ids))
+    return BRINGUP_JOB_IDS_BELOW - next(_ids)
 
 
 @dataclass(frozen=True, slots=True)

@@ -142,6 +142,8 @@ class MirroredJob:
 
 
 RECONNECT_JOB_ID = 0
+BRINGUP_JOB_IDS_BELOW = -(2**32)
+"""Bring-up controls have session ids below this; calibration runs lie between it and 0."""
 """The session id of a reconnect (trials are positive, calibration runs negative)."""
 
 

@@ -24,7 +24,14 @@ from typing import Any
 from server import rig_protocol as p
 from server.errors import RigBusy, RigUnavailable
 from server.rig_events import record_connection, record_fault
-from server.rig_jobs import RECONNECT_JOB_ID, MirroredJob, ReconnectJob, ResultJob, RigJob
+from server.rig_jobs import (
+    BRINGUP_JOB_IDS_BELOW,
+    RECONNECT_JOB_ID,
+    MirroredJob,
+    ReconnectJob,
+    ResultJob,
+    RigJob,
+)
 from server.rig_link import RigLink
 from server.rig_process_state import RigProcessState
 from server.trial_sink import TrialSink
@@ -307,7 +314,7 @@ def _job_name(job_id: int) -> str:
         return f"trial {job_id}"
     if job_id == 0:
         return "a reconnect"
-    return "a calibration run" if job_id > -(2**32) else "a bring-up control"
+    return "a calibration run" if job_id >= BRINGUP_JOB_IDS_BELOW else "a bring-up control"
 
 
 def _named(exc: BaseException) -> str:
