@@ -8,10 +8,12 @@ from __future__ import annotations
 Vec3 = tuple[float, float, float]
 
 PHYSICS_HZ = 240
-SOLVER_ITERATIONS = 20
-"""With the pyramid friction model (no cone friction) the scene runs at ~45x real time;
-PyBullet's default of 50 iterations moves no phase boundary of the paper task by more
-than 0.1 s."""
+SOLVER_ITERATIONS = 50
+"""PyBullet's default. At 20 the contact solver does not converge on a three-jaw grip: it
+leaves a residual force of up to ~20 N on the object, which creeps 5-10 mm sideways
+through the grip while the jaws report unbalanced forces (30, 29, 11 N), and a large
+object that ends 7-9 mm off centre still leans on an open jaw after the release. At 50
+the creep stays within ~2 mm over a whole carry; an episode costs ~10 % more."""
 
 GANTRY_MAX_SPEED_M_S: Vec3 = (0.3, 0.3, 0.005)
 """The CR-10 S5's maximum feedrates (X/Y 300 mm/s, Z 5 mm/s)."""
@@ -26,8 +28,11 @@ full 9.5 psig. A McKibben ring's force grows with its pressure; a jaw that meets
 stalls there while the others keep closing, so the grip balances whatever the shape."""
 MUSCLE_RING_STIFFNESS_N_PER_M = 1500.0
 """Ovalisation stiffness of the ring: a mount that lags the mean contraction pushes harder
-by this much per metre (and one ahead, less). It centres the object; without it a grip
-whose mounts all stall is neutrally balanced and a sphere rolls out of it."""
+by this much per metre. It centres the object; without it a grip whose mounts all stall
+is neutrally balanced and a sphere rolls out of it. A mount ahead of the mean keeps the
+muscle's full force: the jaw that must travel furthest (the short side of a box, a small
+object pushed off centre) would otherwise be held below the 15 N grip by the ring alone
+(9 N less at 6 mm ahead) while the other two pinch the object."""
 
 PAD_DAMPING_N_S_M = 10.0
 """Viscous term of the jaw (the elastomer's damping); explicit, stable at 240 Hz."""

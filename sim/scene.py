@@ -177,16 +177,17 @@ class GrasperScene:
         """Drive the three mounts toward one contraction with the ring's force limits.
 
         Each mount pushes with at most ``PER_PSI * P`` (the ring's strength at its pressure)
-        plus ``RING_STIFFNESS * (mean - own)`` contraction: a mount the object holds back
-        pushes harder, one that runs ahead pushes less, as a ring that resists ovalising.
-        Without that coupling a grip whose mounts all stall is neutrally balanced and drifts.
+        plus ``RING_STIFFNESS * max(mean - own, 0)`` contraction: a mount the object holds
+        back pushes harder, as a ring that resists ovalising; one that runs ahead keeps the
+        full ring force, so it can still reach the grip. Without that coupling a grip whose
+        mounts all stall is neutrally balanced and drifts.
         """
         self._contraction_mm = contraction_mm
         actual = [s[0] for s in self._get_joint_states(self.gantry, self.mount_joints)]
         mean = sum(actual) / 3
         base = MUSCLE_FORCE_N_PER_PSI * self.muscle.pressure
         caps = [
-            max(MUSCLE_FORCE_MIN_N, base + MUSCLE_RING_STIFFNESS_N_PER_M * (mean - a))
+            max(MUSCLE_FORCE_MIN_N, base + MUSCLE_RING_STIFFNESS_N_PER_M * max(mean - a, 0.0))
             for a in actual
         ]
         self._set_motors(

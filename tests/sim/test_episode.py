@@ -90,11 +90,12 @@ async def test_timeout_names_the_phase_and_the_distance_left(
 async def test_a_stalled_grip_names_the_jaw_that_fell_short(
     controller: GrasperController,
 ) -> None:
-    """The 250 g cylinder with seed 4: jaw 3 never reaches the grip threshold."""
+    """The 250 g cylinder with seed 4, stopped at 10 s: jaw 3 lags the other two (it grips
+    at 10.2 s)."""
     task = TaskSpec.from_options(object="cylinder", mass_kg=0.25, seed=4)
     rig = SimRig(task)
     try:
-        result = await run_episode(rig, controller, task, max_time_s=25.0)
+        result = await run_episode(rig, controller, task, max_time_s=10.0)
         forces = (await rig.read()).jaw_forces
     finally:
         await rig.close()
@@ -102,7 +103,7 @@ async def test_a_stalled_grip_names_the_jaw_that_fell_short(
     f1, f2, f3 = forces
     assert f3 < 15.0 < min(f1, f2)
     assert result.reason == (
-        f"timeout in phase III (close_grasper) after 25.0 s: jaw 3 at {f3:.1f} N of the 15 N"
+        f"timeout in phase III (close_grasper) after 10.0 s: jaw 3 at {f3:.1f} N of the 15 N"
         f" grip threshold (jaws 1, 2 at {f1:.1f}, {f2:.1f} N)"
     )
 

@@ -16,7 +16,7 @@ from sim.task import TaskSpec
 async def _episode(task: TaskSpec, controller: GrasperController) -> EpisodeResult:
     rig = SimRig(task)
     try:
-        return await run_episode(rig, controller, task, max_time_s=14.0)
+        return await run_episode(rig, controller, task, max_time_s=10.0)
     finally:
         await rig.close()
 
