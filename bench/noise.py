@@ -1,98 +1,138 @@
 """Robustness to sensor noise: success against noise level, SNS against a feed-forward baseline.
 
-    .venv/bin/python -m bench.noise --plot docs/noise.png          # 50 episodes per cell
-    .venv/bin/python -m bench.noise --episodes 10 --levels 0 2      # a quick look
+    .venv/bin/python -m bench.noise --episodes 60 --records docs/noise.jsonl --plot docs/noise.png
+    .venv/bin/python -m bench.noise --episodes 2 --levels none gauss-4 --workers 1   # a quick look
 
-Every controller runs the same randomised tasks (sweep seed 0) at every noise level, the
-rig's observations passed through ``sim.noise.NoisyRig`` seeded by the task, so all
-controllers see the same noise on the same task. Controllers: the hand-derived SNS
-(``grasper``), the shipped trained SNS (``grasper-trained``, or ``--trained FILE``) and
+Every controller runs the same randomised tasks (the first ``--episodes`` of sweep seed 0)
+at every level, the rig's observations passed through ``sim.noise.NoisyRig`` seeded by the
+task, so all controllers see the same noise on the same task. Controllers: the hand-derived
+SNS (``grasper``), the shipped trained SNS (``grasper-trained``, or ``--trained FILE``) and
 ``reference``, the specification run without neurons (``controllers.reference_controller``:
-exact thresholds, no motor time constant). Prints a markdown table, writes the figures as JSON
-(``--json``) and the plot (``--plot``).
+exact thresholds, no motor time constant). Each finished episode is appended to the
+``--records`` file (JSON lines) as it arrives, and a rerun skips the episodes already there,
+so an interrupted run resumes; the table (Wilson 95 % intervals) and the plot are drawn from
+the records. ``--report-only`` draws them without running anything.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
-from bench.training_sweeps import REFERENCE, run_episodes, success_rate, sweep_episodes
+from bench.noise_report import plot, table
+from bench.training_sweeps import REFERENCE, Episode, run_one, sweep_episodes
+from sim.sweep import episode_seeds
 
-LEVELS = (
-    {"position_mm": 0.0, "force_n": 0.0, "dropout": 0.0},
-    {"position_mm": 0.5, "force_n": 0.5, "dropout": 0.05},
-    {"position_mm": 1.0, "force_n": 1.0, "dropout": 0.1},
-    {"position_mm": 2.0, "force_n": 2.0, "dropout": 0.2},
-    {"position_mm": 4.0, "force_n": 4.0, "dropout": 0.3},
-)
-"""Noise levels: position noise (mm, per axis), force noise (N, per jaw), dropped share."""
+LEVELS: dict[str, dict[str, float]] = {
+    "none": {},
+    "gauss-1": {"position_mm": 1.0, "force_n": 1.0, "dropout": 0.1},
+    "gauss-2": {"position_mm": 2.0, "force_n": 2.0, "dropout": 0.2},
+    "gauss-4": {"position_mm": 4.0, "force_n": 4.0, "dropout": 0.3},
+    "gauss-8": {"position_mm": 8.0, "force_n": 8.0, "dropout": 0.4},
+    "gauss-16": {"position_mm": 16.0, "force_n": 16.0, "dropout": 0.5},
+    "gauss-32": {"position_mm": 32.0, "force_n": 32.0, "dropout": 0.6},
+    "position-16": {"position_mm": 16.0},
+    "force-16": {"force_n": 16.0},
+    "dropout-60": {"dropout": 0.6},
+    "spikes-10": {"spike": 0.1, "spike_mm": 20.0, "spike_n": 20.0},
+    "spikes-20": {"spike": 0.2, "spike_mm": 20.0, "spike_n": 20.0},
+}
+"""Named levels: Gaussian position noise (mm sd per axis), force noise (N sd per jaw), the
+share of readings dropped (held), and transient outliers (``spike``: probability per reading
+and control step; sizes ``spike_mm`` / ``spike_n``, random sign, one step long)."""
+LADDER = ("none", "gauss-1", "gauss-2", "gauss-4", "gauss-8", "gauss-16", "gauss-32")
+"""The levels drawn as lines (Gaussian noise and dropouts together, rising)."""
 CONTROLLERS = ("grasper", "grasper-trained", REFERENCE)
 
 
-def label(level: dict[str, float]) -> str:
-    return f"{level['position_mm']:g} mm, {level['force_n']:g} N, {100 * level['dropout']:g} %"
+def _run(item: tuple[str, str, Episode]) -> dict[str, Any]:
+    """One episode's record; a noisy reading the controller refuses (a position pushed out
+    of its encodable box) ends the episode as a failure, as it would stop a trial."""
+    from controllers.errors import ObservationError
+
+    level, name, ep = item
+    try:
+        result = run_one(ep)
+    except ObservationError as e:
+        result = {"seed": ep.seed, "success": False, "reason": f"reading refused: {e}"}
+    return {"level": level, "controller": name, **result}
 
 
-def measure(episodes: int, levels: list[int], workers: int, trained: str) -> list[dict[str, Any]]:
-    rows = []
-    for k in levels:
-        level = LEVELS[k]
-        row: dict[str, Any] = {"level": k, **level}
-        for name in CONTROLLERS:
+def read_records(path: Path | None) -> list[dict[str, Any]]:
+    if path is None or not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def pending(levels: list[str], episodes: int, trained: str, done: set[tuple[Any, ...]]) -> list:
+    """The episodes still to run, task by task (all controllers of one task together), so
+    a partial run holds paired samples."""
+    todo = []
+    for level in levels:
+        for k, name in enumerate(CONTROLLERS):
             which = trained if name == "grasper-trained" else name
-            records = run_episodes(sweep_episodes(which, episodes, 0, **level), workers)
-            row[name] = success_rate(records)
-            row[f"{name}_failures"] = sorted({str(r["reason"]).split(" after ")[0]
-                                              for r in records if not r["success"]})  # fmt: skip
-        rows.append(row)
-        print(json.dumps(row), flush=True)
-    return rows
+            for i, ep in enumerate(sweep_episodes(which, episodes, 0, **LEVELS[level])):
+                if (level, name, ep.seed) not in done:
+                    todo.append((i, k, (level, name, ep)))
+    return [item for _, _, item in sorted(todo, key=lambda t: (t[0], t[1]))]
 
 
-def plot(rows: list[dict[str, Any]], tasks: str, path: Path) -> None:
-    """Success against noise level, one line per controller; ``tasks`` names the sample."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib import pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 4.2), constrained_layout=True)
-    x = [r["level"] for r in rows]
-    for name, style in zip(CONTROLLERS, ("o-", "s--", "^:"), strict=True):
-        ax.plot(x, [100 * r[name] for r in rows], style, label=name)
-    ax.set_xticks(x, [label(LEVELS[k]).replace(", ", "\n") for k in x], fontsize=8)
-    ax.set(xlabel="noise: position sd, force sd, dropped readings", ylabel="success, %")
-    ax.set_title(f"success against sensor noise ({tasks} randomised tasks per point)")
-    ax.set_ylim(0, 102)
-    ax.legend()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def run(todo: list, workers: int, records: Path | None) -> list[dict[str, Any]]:
+    """Runs ``todo``, appending each record to ``records`` as it arrives; prints progress."""
+    out: list[dict[str, Any]] = []
+    start = time.monotonic()
+    sink = records.open("a") if records is not None else None
+    pool = multiprocessing.get_context("spawn").Pool(workers) if workers > 1 else None
+    try:
+        results = pool.imap_unordered(_run, todo) if pool is not None else map(_run, todo)
+        for n, rec in enumerate(results, 1):
+            out.append(rec)
+            if sink is not None:
+                sink.write(json.dumps(rec) + "\n")
+                sink.flush()
+            spent = time.monotonic() - start
+            verdict = "ok" if rec["success"] else f"FAIL ({rec['reason']})"
+            print(
+                f"[{n}/{len(todo)}] {rec['level']} {rec['controller']} seed {rec['seed']}: "
+                f"{verdict}  {spent:.0f} s, ~{spent / n * (len(todo) - n):.0f} s left",
+                file=sys.stderr,
+                flush=True,
+            )
+    finally:
+        if pool is not None:
+            pool.terminate()
+        if sink is not None:
+            sink.close()
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--levels", type=int, nargs="+", default=list(range(len(LEVELS))))
+    parser.add_argument("--episodes", type=int, default=60, help="tasks per level")
+    parser.add_argument("--levels", nargs="+", choices=list(LEVELS), default=list(LEVELS))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--records", type=Path, help="JSON-lines file of episodes (resumes)")
     parser.add_argument("--plot", type=Path)
-    parser.add_argument("--json", type=Path)
     parser.add_argument("--trained", default="grasper-trained", help="the trained set to run")
+    parser.add_argument("--report-only", action="store_true", help="draw from --records only")
     args = parser.parse_args()
-    rows = measure(args.episodes, args.levels, args.workers, args.trained)
-    if args.json is not None:
-        args.json.write_text(json.dumps({"episodes": args.episodes, "rows": rows}, indent=2))
+    records = read_records(args.records)
+    if not args.report_only:
+        done = {(r["level"], r["controller"], r["seed"]) for r in records}
+        records += run(
+            pending(args.levels, args.episodes, args.trained, done), args.workers, args.records
+        )
+    levels = [lv for lv in LEVELS if lv in args.levels]
+    tasks = set(episode_seeds(0, args.episodes))
+    records = [r for r in records if r["seed"] in tasks]
     if args.plot is not None:
-        plot(rows, str(args.episodes), args.plot)
-    print(f"\n{args.episodes} episodes per cell (sweep seed 0)\n")
-    print("| noise (position sd, force sd, dropped) | " + " | ".join(CONTROLLERS) + " |")
-    print("| --- |" + " --- |" * len(CONTROLLERS))
-    for r in rows:
-        cells = " | ".join(f"{100 * r[name]:.0f} %" for name in CONTROLLERS)
-        print(f"| {label(LEVELS[r['level']])} | {cells} |")
+        plot(records, levels, LADDER, CONTROLLERS, LEVELS, args.plot)
+    print(table(records, levels, CONTROLLERS, LEVELS))
 
 
 if __name__ == "__main__":

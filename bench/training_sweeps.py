@@ -28,6 +28,9 @@ class Episode:
     position_mm: float = 0.0
     force_n: float = 0.0
     dropout: float = 0.0
+    spike: float = 0.0
+    spike_mm: float = 0.0
+    spike_n: float = 0.0
 
 
 def _controller(name: str) -> Any:
@@ -53,7 +56,7 @@ def run_one(ep: Episode) -> dict[str, Any]:
     from sim.sweep import random_task
 
     task = random_task(ep.seed)
-    noise = SensorNoise(ep.position_mm, ep.force_n, ep.dropout)
+    noise = SensorNoise(ep.position_mm, ep.force_n, ep.dropout, ep.spike, ep.spike_mm, ep.spike_n)
     controller = _controller(ep.controller)
 
     async def episode() -> tuple[Any, str | None]:

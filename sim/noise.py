@@ -6,7 +6,11 @@ takes from the rig perturbed: the grasper position gets Gaussian noise of standa
 deviation ``position_mm`` per axis, every jaw force Gaussian noise of ``force_n`` (not
 clipped: a reading may go slightly negative, as a zeroed load cell's does), and each of
 these six readings is independently dropped with probability ``dropout``, holding the last
-value it delivered (on the first read a reading is always delivered). Everything else of
+value it delivered (on the first read a reading is always delivered). Transient
+disturbances are a separate, optional kind: with ``spike > 0`` each of the six readings
+independently carries, with probability ``spike`` per read, an outlier of ``spike_mm``
+(position) or ``spike_n`` (force) of random sign on top of the noisy reading, for that read
+only (a held reading repeats the last value without its outlier). Everything else of
 the observation (time, pressures, the true object position and contact forces the
 episode's success is judged on) passes through unchanged, as do commands and the rest of
 the rig protocol. The draws come from ``numpy.random.default_rng(seed)``, one set per
@@ -28,23 +32,31 @@ from sim.errors import TaskError
 
 @dataclass(frozen=True, slots=True)
 class SensorNoise:
-    """Noise levels: position (mm, per axis), jaw force (N, per jaw), dropout probability."""
+    """Noise levels: position (mm, per axis), jaw force (N, per jaw), dropout probability,
+    and transient outliers: their probability per reading and read, and their sizes."""
 
     position_mm: float = 0.0
     force_n: float = 0.0
     dropout: float = 0.0
+    spike: float = 0.0
+    spike_mm: float = 0.0
+    spike_n: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("position_mm", "force_n"):
+        for name in ("position_mm", "force_n", "spike_mm", "spike_n"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise TaskError(f"sensor noise {name} must be a finite value >= 0, got {value}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise TaskError(f"sensor dropout must be in [0, 1), got {self.dropout}")
+        for name in ("dropout", "spike"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise TaskError(f"sensor {name} must be in [0, 1), got {getattr(self, name)}")
 
     @property
     def silent(self) -> bool:
-        return self.position_mm == 0.0 and self.force_n == 0.0 and self.dropout == 0.0
+        spikes = self.spike > 0.0 and (self.spike_mm > 0.0 or self.spike_n > 0.0)
+        return (
+            self.position_mm == 0.0 and self.force_n == 0.0 and self.dropout == 0.0 and not spikes
+        )
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -89,6 +101,10 @@ class NoisyRig:
         if self._held is not None:
             reading = np.where(dropped, self._held, reading)
         self._held = reading
+        if n.spike > 0.0:
+            size = np.array([n.spike_mm / 1000.0] * 3 + [n.spike_n] * 3)
+            sign = np.where(self._rng.random(6) < 0.5, -1.0, 1.0)
+            reading = reading + (self._rng.random(6) < n.spike) * sign * size
         g, f = reading[:3].tolist(), reading[3:].tolist()
         return replace(obs, grasper=(g[0], g[1], g[2]), jaw_forces=(f[0], f[1], f[2]))
 

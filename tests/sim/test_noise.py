@@ -37,11 +37,40 @@ async def test_noise_and_dropouts_have_the_requested_statistics() -> None:
     assert all(o.jaw_pressures == true.jaw_pressures for o in reads)
 
 
+async def test_spikes_are_one_read_outliers_of_the_given_size() -> None:
+    noise = SensorNoise(dropout=0.2, spike=0.1, spike_mm=20.0, spike_n=30.0)
+    rig = NoisyRig(SimRig(TaskSpec()), noise, seed=4)
+    try:
+        await rig.connect()
+        true = await rig.inner.read()
+        reads = [await rig.read() for _ in range(4000)]
+    finally:
+        await rig.close()
+    err = np.array([[*o.grasper, *o.jaw_forces] for o in reads]) - np.array(
+        [*true.grasper, *true.jaw_forces]
+    )
+    size = np.array([0.02] * 3 + [30.0] * 3)
+    hit = np.abs(err) > 0
+    # No Gaussian noise: every reading is exact or off by exactly one spike, of either sign.
+    assert np.allclose(np.abs(err[hit]), np.broadcast_to(size, err.shape)[hit])
+    assert hit.mean() == pytest.approx(0.1, abs=0.015)
+    assert (err[hit] > 0).mean() == pytest.approx(0.5, abs=0.05)
+    # A spike lasts one read: held readings repeat the value without it, so a spike is
+    # followed by another only as often as spikes come independently.
+    again = hit[1:] & hit[:-1]
+    assert again.mean() == pytest.approx(0.01, abs=0.006)
+
+
 def test_bad_noise_levels_are_refused() -> None:
     with pytest.raises(ValueError, match="position_mm must be a finite value >= 0"):
         SensorNoise(position_mm=-1.0)
     with pytest.raises(ValueError, match="dropout must be in"):
         SensorNoise(dropout=1.0)
+    with pytest.raises(ValueError, match="spike must be in"):
+        SensorNoise(spike=1.5)
+    with pytest.raises(ValueError, match="spike_n must be a finite value >= 0"):
+        SensorNoise(spike=0.1, spike_n=float("nan"))
+    assert SensorNoise(spike=0.5).silent  # outliers of size zero change nothing
 
 
 async def _episode(noise: SensorNoise | None, seed: int = 5) -> EpisodeResult:
