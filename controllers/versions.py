@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from controllers.errors import WeightsError
-from controllers.weights_io import DEFAULT_WEIGHTS, WEIGHTS_DIR, read_metadata
+from controllers.evaluation import specification_failures
+from controllers.weights_io import DEFAULT_WEIGHTS, WEIGHTS_DIR, read_metadata, sha256_of
 
 DEFAULT_VERSION = DEFAULT_WEIGHTS.stem
 
@@ -38,9 +39,21 @@ class Version:
     shipped: bool
     record: dict[str, Any]
 
+    def status(self) -> str:
+        """What loading this version would say: ``ok``, ``no record``, ``corrupt`` (the
+        weights' sha256 differs from the record's) or ``fails specification`` (the
+        record's end-to-end figures miss it)."""
+        recorded = self.record.get("sha256")
+        if recorded is None:
+            return "no record"
+        if sha256_of(self.path) != recorded:
+            return "corrupt"
+        figures = self.record.get("end_to_end")
+        return "ok" if not specification_failures(figures or {}) else "fails specification"
+
     def summary(self) -> dict[str, Any]:
         """What ``grasper controllers list --json`` prints for this version."""
-        spec = self.record.get("specification", {})
+        status = self.status()
         return {
             "name": self.name,
             "shipped": self.shipped,
@@ -50,7 +63,8 @@ class Version:
             "sha256": self.record.get("sha256"),
             "training": self.record.get("training"),
             "end_to_end": self.record.get("end_to_end", {}),
-            "specification_passed": spec.get("passed"),
+            "status": status,
+            "specification_passed": status == "ok",
             "created_utc": self.record.get("created_utc"),
         }
 

@@ -26,7 +26,7 @@ from typing import Any
 from controllers.errors import ControllerError
 from controllers.grasp_modes import GRASP_MODES, GraspMode
 from controllers.versions import DEFAULT_VERSION, resolve
-from controllers.weights_io import sha256_of
+from controllers.weights_io import load_layers
 from experiments.errors import InvalidExperiment
 from sim.errors import TaskError
 from sim.objects import preset
@@ -151,7 +151,8 @@ class GraspSettings:
 
     def pinned(self) -> GraspSettings:
         """These settings with the controller's weights found and their sha256 fixed;
-        ``InvalidExperiment`` if the version is unknown or its weights changed since."""
+        ``InvalidExperiment`` if the version is unknown, its weights changed since, or
+        they fail their checksum or specification check (as a trial refuses them)."""
         try:
             path = resolve(self.controller)
         except ControllerError as exc:
@@ -159,7 +160,10 @@ class GraspSettings:
         except ValueError as exc:  # a name the file system refuses (a NUL byte)
             raise InvalidExperiment("controller", f"not a usable name: {exc}") from None
         try:
-            digest = sha256_of(path)
+            # Checks the weights against their record's checksum and the specification.
+            digest = load_layers(path)[1]
+        except ControllerError as exc:
+            raise InvalidExperiment("controller", str(exc)) from None
         except (OSError, ValueError) as exc:
             why = getattr(exc, "strerror", None) or str(exc)
             raise InvalidExperiment("controller", f"cannot read {path}: {why}") from None

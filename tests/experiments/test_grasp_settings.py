@@ -17,6 +17,7 @@ from experiments.errors import WorkerMismatch
 from experiments.grasp_settings import GraspSettings
 from experiments.jobs import jobs_for, run_job
 from sim.sweep import holdable_mass_kg, random_task
+from tests.controllers import broken_versions
 
 
 def _refused(data: dict[str, Any]) -> InvalidExperiment:
@@ -90,8 +91,14 @@ def test_the_controller_is_resolved_and_its_sha256_pinned_and_checked(tmp_path: 
         InvalidExperiment, match=r"now have sha256 \w+, the experiment was made with 0000"
     ):
         changed.pinned()
-    with pytest.raises(InvalidExperiment, match=r"controller: cannot read .*missing\.npz: No such"):
+    with pytest.raises(InvalidExperiment, match=r"controller: .*missing\.npz does not exist"):
         GraspSettings(controller=str(tmp_path / "missing.npz")).pinned()
+    # Weights that fail their checksum or their specification check are refused up front.
+    paths = broken_versions.install(tmp_path / "mine")
+    for name, message in broken_versions.REFUSALS.items():
+        with pytest.raises(InvalidExperiment, match=f"controller: .*{message}"):
+            GraspSettings(controller=str(paths[name])).pinned()
+    assert GraspSettings(controller=str(paths["lab-copy"])).pinned().controller_sha256
 
 
 def test_crush_forces_are_drawn_per_task_with_a_mass_friction_can_hold() -> None:
