@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.noise_report import plot, table
-from bench.training_sweeps import REFERENCE, Episode, run_one, sweep_episodes
+from bench.training_sweeps import REFERENCE, Episode, run_one
 from sim.sweep import episode_seeds
 
 LEVELS: dict[str, dict[str, float]] = {
@@ -69,20 +69,24 @@ def read_records(path: Path | None) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
-def pending(levels: list[str], episodes: int, trained: str, done: set[tuple[Any, ...]]) -> list:
-    """The episodes still to run, task by task (all controllers of one task together), so
-    a partial run holds paired samples."""
+def pending(
+    levels: list[str], episodes: int, trained: str, done: set[tuple[Any, ...]]
+) -> list[tuple[str, str, Episode]]:
+    """The episodes still to run, task by task (every level and controller of one task
+    together), so that a partial run holds paired samples."""
     todo = []
-    for level in levels:
-        for k, name in enumerate(CONTROLLERS):
-            which = trained if name == "grasper-trained" else name
-            for i, ep in enumerate(sweep_episodes(which, episodes, 0, **LEVELS[level])):
-                if (level, name, ep.seed) not in done:
-                    todo.append((i, k, (level, name, ep)))
-    return [item for _, _, item in sorted(todo, key=lambda t: (t[0], t[1]))]
+    for seed in episode_seeds(0, episodes):
+        for level in levels:
+            for name in CONTROLLERS:
+                which = trained if name == "grasper-trained" else name
+                if (level, name, seed) not in done:
+                    todo.append((level, name, Episode(which, seed, **LEVELS[level])))
+    return todo
 
 
-def run(todo: list, workers: int, records: Path | None) -> list[dict[str, Any]]:
+def run(
+    todo: list[tuple[str, str, Episode]], workers: int, records: Path | None
+) -> list[dict[str, Any]]:
     """Runs ``todo``, appending each record to ``records`` as it arrives; prints progress."""
     out: list[dict[str, Any]] = []
     start = time.monotonic()
