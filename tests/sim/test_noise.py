@@ -7,23 +7,31 @@ import numpy as np
 import pytest
 
 from controllers import GrasperController
+from devices.rig import Observation
 from sim.episode import EpisodeResult, run_episode
 from sim.noise import NoisyRig, SensorNoise
 from sim.rig import SimRig
 from sim.task import TaskSpec
 
 
-async def test_noise_and_dropouts_have_the_requested_statistics() -> None:
-    noise = SensorNoise(position_mm=2.0, force_n=0.5, dropout=0.25)
-    rig = NoisyRig(SimRig(TaskSpec()), noise, seed=11)
+async def _reads(noise: SensorNoise, seed: int) -> tuple[Observation, list[Observation]]:
+    """The true observation of a resting rig and 4000 noisy reads of it."""
+    rig = NoisyRig(SimRig(TaskSpec()), noise, seed)
     try:
         await rig.connect()
-        true = await rig.inner.read()
-        reads = [await rig.read() for _ in range(4000)]
+        return await rig.inner.read(), [await rig.read() for _ in range(4000)]
     finally:
         await rig.close()
-    got = np.array([[*o.grasper, *o.jaw_forces] for o in reads])
-    err = got - np.array([*true.grasper, *true.jaw_forces])
+
+
+def _sensed(obs: Observation) -> np.ndarray:
+    return np.array([*obs.grasper, *obs.jaw_forces])
+
+
+async def test_noise_and_dropouts_have_the_requested_statistics() -> None:
+    true, reads = await _reads(SensorNoise(position_mm=2.0, force_n=0.5, dropout=0.25), 11)
+    got = np.array([_sensed(o) for o in reads])
+    err = got - _sensed(true)
     # A held reading repeats the previous one exactly; the fresh ones carry the noise.
     held = np.vstack([np.zeros((1, 6), bool), np.diff(got, axis=0) == 0.0])
     assert held.mean() == pytest.approx(0.25, abs=0.02)
@@ -39,16 +47,8 @@ async def test_noise_and_dropouts_have_the_requested_statistics() -> None:
 
 async def test_spikes_are_one_read_outliers_of_the_given_size() -> None:
     noise = SensorNoise(dropout=0.2, spike=0.1, spike_mm=20.0, spike_n=30.0)
-    rig = NoisyRig(SimRig(TaskSpec()), noise, seed=4)
-    try:
-        await rig.connect()
-        true = await rig.inner.read()
-        reads = [await rig.read() for _ in range(4000)]
-    finally:
-        await rig.close()
-    err = np.array([[*o.grasper, *o.jaw_forces] for o in reads]) - np.array(
-        [*true.grasper, *true.jaw_forces]
-    )
+    true, reads = await _reads(noise, 4)
+    err = np.array([_sensed(o) for o in reads]) - _sensed(true)
     size = np.array([0.02] * 3 + [30.0] * 3)
     hit = np.abs(err) > 0
     # No Gaussian noise: every reading is exact or off by exactly one spike, of either sign.
