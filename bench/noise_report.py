@@ -9,6 +9,7 @@ disagree (the paired comparison a difference would show in first).
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,12 @@ def label(level: dict[str, float]) -> str:
         size = f"{level.get('spike_mm', 0):g} mm / {level.get('spike_n', 0):g} N"
         parts.append(f"{100 * level['spike']:g} % spikes of {size}")
     return ", ".join(parts) or "none"
+
+
+def cause(reason: str) -> str:
+    """A failure reason without its episode's figures, so that like failures count together."""
+    reason = reason.split(" after ")[0].split(" (")[0].split(":")[0]
+    return re.sub(r"placed \d+(\.\d+)? cm from", "placed off", reason)
 
 
 def outcomes(records: Records, level: str, controller: str) -> dict[int, bool]:
@@ -81,7 +88,7 @@ def table(
     for level in levels:
         for c in controllers:
             reasons = Counter(
-                str(r["reason"]).split(" after ")[0].split(" (")[0]
+                cause(str(r["reason"]))
                 for r in records
                 if r["level"] == level and r["controller"] == c and not r["success"]
             )
@@ -136,6 +143,7 @@ def plot(
         names = [label(specs[lv]).replace(", ", "\n") for lv in group]
         ax.set_xticks(range(len(group)), names, fontsize=7)
         ax.set_ylim(0, 102)
+        ax.set_xlim(-0.5, len(group) - 0.5)
         ax.grid(alpha=0.3)
     n = max((rate(records, lv, c)[1] for lv in levels for c in controllers), default=0)
     axes[0][0].set(ylabel="success, % (Wilson 95 % interval)")
