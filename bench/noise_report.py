@@ -135,8 +135,8 @@ def plot(
             y = [100 * k / max(n, 1) for k, n in ks]
             ci = [wilson(k, n) for k, n in ks]
             err = [
-                [yi - 100 * lo for yi, (lo, _) in zip(y, ci, strict=True)],
-                [100 * hi - yi for yi, (_, hi) in zip(y, ci, strict=True)],
+                [max(0.0, yi - 100 * lo) for yi, (lo, _) in zip(y, ci, strict=True)],
+                [max(0.0, 100 * hi - yi) for yi, (_, hi) in zip(y, ci, strict=True)],
             ]
             fmt = style if lined else style[0]
             ax.errorbar(x, y, yerr=err, fmt=fmt, capsize=3, label=c)
