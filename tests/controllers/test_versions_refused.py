@@ -108,6 +108,9 @@ def test_the_api_refuses_broken_versions_and_records_a_good_one(
     server = ServerProcess(tmp_path / "log.sqlite", env=env).start()
     try:
         with server.client() as c:
+            listed = c.get("/controller/versions").json()["versions"]
+            passed = {v["name"]: v["specification_passed"] for v in listed}
+            assert passed["lab-copy"] and not passed["tampered"] and not passed["failing"]
             for name, message in broken_versions.REFUSALS.items():
                 for path, body in (
                     ("/trials", {"controller": name, "realtime": False}),
