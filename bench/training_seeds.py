@@ -38,9 +38,12 @@ def train_seed(seed: int, out: Path, reuse: bool) -> dict[str, Any]:
         "seed": seed,
         "weights": str(weights),
         "training_wall_s": record["training_wall_s"],
+        "motor_layer_s": record["layers"]["motor"]["seconds"],
         "specification_passed": record["specification"]["passed"],
         "phase_accuracy": e2e["phase_accuracy"],
         "motor_max_error_mm": e2e["motor_max_error_mm"],
+        "motor_p99_error_mm": e2e["motor_p99_error_mm"],
+        "detector_switching_error_mm": e2e["detector_switching_error_mm"],
         "jaw_max_error_mm": e2e["jaw_max_error_mm"],
     }
 
@@ -78,16 +81,22 @@ def main() -> None:
     result = {"episodes": args.episodes, "load_at_start": load, "hand_derived": hand, "seeds": rows}
     (args.out / "training_seeds.json").write_text(json.dumps(result, indent=2))
     print(f"\nload average at start {load:.1f}; {args.episodes} episodes, sweep seed 0\n")
-    print("| training seed | training wall s | phase acc. | motor max mm | jaw max mm | spec |"
-          " sweep success | hand-derived, same tasks |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| training seed | training wall s (motor layer) | phase acc. | motor max mm (p99) |"
+          " jaw max mm | detectors switch within mm | spec | sweep success |"
+          " hand-derived, same tasks | failures (task seed) |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
+        failures = "; ".join(f"{f['seed']}: {f['reason']}" for f in r["failures"]) or "none"
         print(
-            f"| {r['seed']} | {r['training_wall_s']:.0f} | {100 * r['phase_accuracy']:.3f} % |"
-            f" {r['motor_max_error_mm']:.3f} | {r['jaw_max_error_mm']:.4f} |"
+            f"| {r['seed']} | {r['training_wall_s']:.0f} ({r['motor_layer_s']:.0f}) |"
+            f" {100 * r['phase_accuracy']:.3f} % | {r['motor_max_error_mm']:.2f}"
+            f" ({r['motor_p99_error_mm']:.2f}) | {r['jaw_max_error_mm']:.4f} |"
+            f" {r['detector_switching_error_mm']:.2f} |"
             f" {'pass' if r['specification_passed'] else 'FAIL'} |"
-            f" {100 * r['success_rate']:.1f} % | {100 * hand['success_rate']:.1f} % |"
+            f" {100 * r['success_rate']:.1f} % | {100 * hand['success_rate']:.1f} % | {failures} |"
         )
+    hand_failures = "; ".join(f"{f['seed']}: {f['reason']}" for f in hand["failures"]) or "none"
+    print(f"\nhand-derived failures: {hand_failures}")
 
 
 if __name__ == "__main__":

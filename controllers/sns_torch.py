@@ -215,14 +215,16 @@ class SNSLayer(nn.Module):
             return {k: v.detach().numpy().copy() for k, v in values.items()}
 
     @torch.no_grad()
-    def project_(self) -> None:
-        """Keep the structure and the physical bounds after an optimiser step."""
+    def project_(self, tau_max: float | None = None) -> None:
+        """Keep the structure and the physical bounds after an optimiser step; ``tau_max``
+        (s) tightens the upper bound of the time constants."""
         self.W_in.mul_(self.mask_in)
         self.W_rec.mul_(self.mask_rec)
+        tau_lo, tau_hi = BOUNDS["tau_s"]
         for p, (lo, hi) in (
             (self.rho_in, BOUNDS["conductance"]),
             (self.rho_rec, BOUNDS["conductance"]),
-            (self.log_tau, BOUNDS["tau_s"]),
+            (self.log_tau, (tau_lo, tau_hi if tau_max is None else min(tau_max, tau_hi))),
             (self.log_range, BOUNDS["range"]),
         ):
             p.clamp_(math.log(lo), math.log(hi))

@@ -63,19 +63,29 @@ class TrainingConfig:
     lr: float = 0.2
     """Adam's initial step size; it decays exponentially to ``lr * lr_final``."""
     lr_final: float = 1e-4
+    analog_beta2: float = 0.99
+    """Adam's second-moment decay in the gate and motor layers (the threshold layers keep
+    torch's 0.999): its memory of the large gradients of the first epoch lasts about
+    1 / (1 - beta2) steps, and at 0.999 (20 epochs) it held a wrongly signed gain almost
+    still for 15 epochs (seed 0's z_c)."""
     hold: float = 0.9
     """Fraction of the steps at the initial step size before the decay starts."""
     edge: float = 0.5
     """Fraction of training samples drawn beside a threshold (``controllers.sampling``)."""
     corners: float = 0.2
+    """Fraction of the gate and motor layers' samples at workspace corners."""
     wide: float = 0.5
     """Fraction of the gate and motor layers' grasper positions drawn over the whole
     encodable box (the margin around the workspace included) rather than the workspace."""
+    tau_max: float = 2.0
+    """Upper bound (s) of a trained time constant: the specified ones are 0.1-0.3 s, and a
+    tau this long still covers 91 % of the way to the fixed point within the 50-step
+    window, so the window's loss keeps teaching the steady map (a longer tau, reached
+    while the map was still wrong, froze the window near its initial state)."""
     binary_conductance: tuple[float, float] = (0.3, 3.0)
     analog_conductance: tuple[float, float] = (1e-3, 1e-2)
     """Log-uniform ranges of the random initial conductances: threshold layers, gate and
     motor layers (whose specified maps are affine: small conductances start them so)."""
-    """Fraction of the gate and motor layers' samples at workspace corners."""
     seed: int = 0
     init: Init = "random"
     layers: tuple[str, ...] = LAYER_NAMES
@@ -258,7 +268,8 @@ def train_layer(
     logs = [module.rho_in, module.rho_rec, module.log_tau, module.log_range]
     additive = [module.W_in, module.W_rec, module.b, module.E_mid]
     binary = layer.name in BINARY_LAYERS
-    opt = torch.optim.Adam([{"params": additive}, {"params": logs}], lr=cfg.lr)
+    betas = (0.9, 0.999 if binary else cfg.analog_beta2)
+    opt = torch.optim.Adam([{"params": additive}, {"params": logs}], lr=cfg.lr, betas=betas)
     steps = cfg.epochs * math.ceil(cfg.examples / cfg.batch)
     hold = cfg.hold * steps
 
@@ -278,7 +289,7 @@ def train_layer(
             loss.backward()
             opt.step()
             sched.step()
-            module.project_()
+            module.project_(cfg.tau_max)
             total += float(loss.detach()) * len(perm[i : i + cfg.batch])
         losses.append(total / cfg.examples)
         errors.append(val.error(module))
