@@ -25,19 +25,22 @@ PAPER_TASK = ((0.1, -0.2, -0.05), (0.0, 0.0, -0.315), (0.15, 0.15, -0.335))
 
 @pytest.mark.parametrize(
     ("layer", "untrained_above", "trained_below"),
-    [("detector", 0.1, 0.001), ("gate", 300.0, 40.0)],
+    [("detector", 0.1, 0.001), ("gate", 300.0, 40.0), ("motor", 200.0, 5.0)],
 )
 def test_a_short_run_from_random_conductances_learns_a_layer(
     layer: str, untrained_above: float, trained_below: float
 ) -> None:
     """A no-op optimiser, a zero step size or a frozen layer fails this test. Validation
-    errors are the fraction wrong (detector) or the RMS error in mm (gate)."""
+    errors are the fraction wrong (detector) or the RMS error in mm (gate, motor: over the
+    50-step window from random initial states)."""
     cfg = TrainingConfig(examples=2000, epochs=12, batch=100, seed=3, layers=(layer,))
     _, (report,) = train_all(cfg)
     assert report.errors[0] > untrained_above, report.errors
     assert report.errors[-1] < trained_below, report.errors
     if layer == "detector":
         assert report.metrics["accuracy"] >= 0.999, report.metrics
+    if layer == "motor":
+        assert report.metrics["max_error_mm"] < 10.0, report.metrics
 
 
 def test_training_moves_every_kind_of_parameter() -> None:
@@ -49,6 +52,7 @@ def test_training_moves_every_kind_of_parameter() -> None:
     for name in ("tau", "V", "E_lo", "E_hi", "b", "W"):
         assert not np.allclose(getattr(motor, name), getattr(start, name)), name
     assert np.all(motor.tau > 0) and np.all(motor.V >= 0) and np.all(motor.E_hi > motor.E_lo)
+    assert np.all(motor.tau <= cfg.tau_max)
 
 
 @pytest.mark.slow
