@@ -2,9 +2,9 @@
 
 Each layer is trained alone on randomly sampled constant input series (its inputs are the
 specified outputs of the layers before it, ``controllers.sampling``) against its specified
-outputs (``controllers.layer_targets``), with Adam and a cosine-decayed step size. Layers
-start from random conductances inside the synapse masks of the design (``init="random"``,
-the paper's setting) or from the hand-derived conductances of
+outputs (``controllers.layer_targets``), with Adam and a step size held, then decayed
+exponentially. Layers start from random conductances inside the synapse masks of the
+design (``init="random"``, the paper's setting) or from the hand-derived conductances of
 ``controllers.grasper_design`` (``init="analytic"``, then fine-tuned). The last epoch is
 kept (the step size has decayed by then). The threshold layers start from conductances
 of 0.3..3, the gate and motor layers, whose specified maps are affine, from 0.001..0.01.
@@ -91,7 +91,7 @@ class TrainingConfig:
     layers: tuple[str, ...] = LAYER_NAMES
     thresholds: Thresholds = field(default_factory=Thresholds)
     held_out: int = 4000
-    """Examples for validation (epoch selection) and as many again for the test figures."""
+    """Examples for validation (the error per epoch) and as many again for the test figures."""
 
     def as_dict(self) -> dict[str, object]:
         d = asdict(self)
