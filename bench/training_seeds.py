@@ -66,6 +66,9 @@ def main() -> None:
     parser.add_argument(
         "--reuse", action="store_true", help="sweep the sets already trained in --out"
     )
+    parser.add_argument(
+        "--no-hand", action="store_true", help="skip the hand-derived set's sweep (run it once)"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()[0]
@@ -73,18 +76,20 @@ def main() -> None:
     for seed in args.seeds:
         rows.append(train_seed(seed, args.out, args.reuse))
         print(json.dumps(rows[-1]), flush=True)
-    hand = sweep("grasper", args.episodes, args.workers)
+    hand = None if args.no_hand else sweep("grasper", args.episodes, args.workers)
     print(json.dumps({"hand_derived": hand}), flush=True)
     for row in rows:
         row.update(sweep(row["weights"], args.episodes, args.workers))
         print(json.dumps(row), flush=True)
     result = {"episodes": args.episodes, "load_at_start": load, "hand_derived": hand, "seeds": rows}
-    (args.out / "training_seeds.json").write_text(json.dumps(result, indent=2))
+    name = "training_seeds" + "".join(f"-s{s}" for s in args.seeds) + ".json"
+    (args.out / name).write_text(json.dumps(result, indent=2))
     print(f"\nload average at start {load:.1f}; {args.episodes} episodes, sweep seed 0\n")
     print("| training seed | training wall s (motor layer) | phase acc. | motor max mm (p99) |"
           " jaw max mm | detectors switch within mm | spec | sweep success |"
           " hand-derived, same tasks | failures (task seed) |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    hand_rate = "-" if hand is None else f"{100 * hand['success_rate']:.1f} %"
     for r in rows:
         failures = "; ".join(f"{f['seed']}: {f['reason']}" for f in r["failures"]) or "none"
         print(
@@ -93,10 +98,11 @@ def main() -> None:
             f" ({r['motor_p99_error_mm']:.2f}) | {r['jaw_max_error_mm']:.4f} |"
             f" {r['detector_switching_error_mm']:.2f} |"
             f" {'pass' if r['specification_passed'] else 'FAIL'} |"
-            f" {100 * r['success_rate']:.1f} % | {100 * hand['success_rate']:.1f} % | {failures} |"
+            f" {100 * r['success_rate']:.1f} % | {hand_rate} | {failures} |"
         )
-    hand_failures = "; ".join(f"{f['seed']}: {f['reason']}" for f in hand["failures"]) or "none"
-    print(f"\nhand-derived failures: {hand_failures}")
+    if hand is not None:
+        hand_failures = "; ".join(f"{f['seed']}: {f['reason']}" for f in hand["failures"])
+        print(f"\nhand-derived failures: {hand_failures or 'none'}")
 
 
 if __name__ == "__main__":
