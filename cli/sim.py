@@ -205,21 +205,21 @@ def sim(
     ] = None,
     max_attempts: Annotated[
         int | None,
-        typer.Option("--max-attempts", help="regrasp: attempts, 2..6", show_default="4"),
+        typer.Option("--max-attempts", help="regrasp: attempts, 2..6", show_default="5"),
     ] = None,
     first_grip: Annotated[
         float | None,
-        typer.Option("--first-grip", help="regrasp: first grip threshold, N", show_default="3"),
+        typer.Option("--first-grip", help="regrasp: first grip threshold, N", show_default="2.5"),
     ] = None,
     grip_step: Annotated[
         float | None,
         typer.Option(
-            "--grip-step", help="regrasp: threshold rise per attempt, N", show_default="4"
+            "--grip-step", help="regrasp: threshold rise per attempt, N", show_default="2.5"
         ),
     ] = None,
     close_time: Annotated[
         float | None,
-        typer.Option("--close-time", help="regrasp: phase III time limit, s", show_default="30"),
+        typer.Option("--close-time", help="regrasp: time per grip threshold, s", show_default="10"),
     ] = None,
     crush_force: Annotated[
         float | None, typer.Option("--crush-force", help="fragile object: breaks above N")

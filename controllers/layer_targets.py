@@ -200,35 +200,65 @@ def regrasp_targets(
 ) -> Columns:
     """Desired activities of the ``regrasp`` neurons that are logic or thresholds, from
     their inputs by name (forces in newtons, every other input an activity; previous-step
-    values under the neuron's own name: ``touched``, ``retry_j``, ``move_to_object``).
+    values under the neuron's own name: ``touched``, ``retry_j``, ``move_to_object``,
+    ``hold_watch``, ``close_watch``). ``th`` is unused (the attempts set the grip).
 
     ``retry_1 .. retry_{K-1}`` must all be given; the last one is the exhaustion latch.
     """
     retries = sorted((n for n in cols if n.startswith("retry_")), key=lambda n: int(n[6:]))
     done = sum(_flag(cols[r] > 0.5) for r in retries)
     grip = first_n + step_n * done
-    last = cols[retries[-1]] > 0.5
     on = {name: cols[name] > 0.5 for name in cols}
     out: Columns = {}
     for k in (1, 2, 3):
         force = cols[f"F{k}"]
         out[f"F{k}_grip"] = _flag(force > grip)
-        out[f"F{k}_lost"] = _flag(force < grip / 2)
-        over = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
-        out[f"F{k}_over"] = np.where(last, 0.0, over)
-    out["lost"] = np.max(np.stack([out[f"F{k}_lost"] for k in (1, 2, 3)]), axis=0)
-    holding = on["lift_object"] | on["move_to_target"] | on["reach_target"]
-    out["hold_watch"] = _flag(holding & ~last)
-    out["close_watch"] = _flag(on["close_grasper"] & ~last)
-    out["touched"] = _flag(on["close_grasper"] & (on["touched"] | on["F_contact"]))
-    out["touch_edge"] = _flag(on["close_grasper"] & on["F_contact"] & ~on["touched"])
-    out["Jaw_rush"] = _flag(on["close_grasper"] & ~on["touched"])
-    out["slip_done"] = _flag(on["hold_watch"] & on["lost"])
+        out[f"F{k}_over"] = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
+    out["F_lost"] = _flag(cols["F1"] + cols["F2"] + cols["F3"] < grip)
+    out["grip"] = _flag(sum(out[f"F{k}_grip"] for k in (1, 2, 3)) >= 2)
+    out.update(regrasp_inter_targets(cols))
+    out["slip_done"] = _flag(on["hold_watch"] & on["F_lost"])
     out["stall_done"] = _flag(on["close_watch"] & on["stalled"])
-    event = on["slip_done"] | on["stall_done"]
-    fresh = event & ~on["move_to_object"]
+    fresh = (on["slip_done"] | on["stall_done"]) & ~on["move_to_object"]
     below = np.ones_like(done, dtype=bool)
     for r in retries:
         out[r] = _flag(on[r] | (fresh & below))
         below = on[r]
     return out
+
+
+def regrasp_inter_targets(cols: Columns) -> Columns:
+    """The regrasp interneurons (and force-cap's ``Jaw_track``) from the phases, the retry
+    latches, ``F_contact`` and the previous ``touched`` (``touched@prev`` if given)."""
+    retries = sorted((n for n in cols if n.startswith("retry_")), key=lambda n: int(n[6:]))
+    used = ("close_grasper", "lift_object", "move_to_target", retries[-1], "F_contact")
+    on = {name: cols[name] > 0.5 for name in used}
+    was = cols.get("touched@prev", cols.get("touched", np.zeros_like(cols["F_contact"]))) > 0.5
+    last, close = on[retries[-1]], on["close_grasper"]
+    return {
+        "hold_watch": _flag((on["lift_object"] | on["move_to_target"]) & ~last),
+        "close_watch": _flag(close & ~last),
+        "touched": _flag(close & (was | on["F_contact"])),
+        "touch_edge": _flag(close & on["F_contact"] & ~was),
+        "Jaw_rush": _flag(close & ~was),
+        "Jaw_track": _flag(close & ~on["lift_object"]),
+    }
+
+
+def regrasp_training_columns(cols: Columns, th: Thresholds) -> Columns:
+    """The ``ADDED_TARGETS`` entry of regrasp (default attempts): its interneurons' targets
+    for the sampled phases, with a retry count and a previous ``touched`` drawn per
+    situation (a generator seeded by the sampled forces: the same situations, the same
+    draws). Only neurons regrasp adds are given, so the base network trains as before."""
+    from controllers.grasp_modes import DEFAULT_MAX_ATTEMPTS
+
+    seed = np.frombuffer(np.ascontiguousarray(cols["F1"]).tobytes(), dtype=np.uint32)
+    rng = np.random.default_rng(seed[:64])
+    n = cols["F1"].shape[0]
+    count = rng.integers(0, DEFAULT_MAX_ATTEMPTS, n)
+    state: Columns = {f"retry_{j}": _flag(count >= j) for j in range(1, DEFAULT_MAX_ATTEMPTS)}
+    state["touched@prev"] = _flag(rng.random(n) < 0.5)
+    return state | regrasp_inter_targets(cols | state)
+
+
+ADDED_TARGETS.append(regrasp_training_columns)

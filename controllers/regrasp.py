@@ -31,7 +31,7 @@ LEAD_S = 2.5
 """How far (in seconds of closing) the jaw command runs ahead of the muscle while closing
 at a steady speed: the closure muscle's pressure lag (2 s inflation time constant) plus
 its rate limit. At the first touch the command steps back by closing speed * LEAD_S."""
-CAP_MARGIN_N = 3.0
+CAP_MARGIN_N = 1.5
 """Attempt a caps every jaw at C_a = T_a + this (all but the last attempt)."""
 CAP_RAMP_N = 2.0
 """``F{k}_over`` rises from 0 to 1 over this many newtons above the cap."""
@@ -56,12 +56,15 @@ _WATCH = {"b": -13.95, "early": 31.0, "late_g": 10.0, "late": -30.0}
 # Command AND detector literal (the transition layer's design).
 _AND = {"b": -34.85, "c": 23.375, "d": 25.5}
 _NOT_TOUCHED = {"b": -8.975, "c": 22.45, "d": -24.5}
-_OR_E, _OR_B = 15.5, -6.975
+_GRIP2 = {"b": -10.0, "e": 8.0}
+"""2-of-3: off while the F_k_grip sum <= 1.25, on from 1.8 (two jaws within 0.1 of on)."""
 _ENTER, _KILL = 22.0, -80.0
-_OFF = 10.0
-"""A current that holds a receptor silent (the caps during the last attempt)."""
+_CLEAR_G = 1e6
+"""Shunt of close_timer while move_to_object is on: it keeps at most 1e-5 of its value."""
 _JAW_TAU_S = MOTOR_TAU_S[3]
 _RE_ENTERED = ("close_grasper", "lift_object", "move_to_target", "reach_target")
+_HELD = ("lift_object", "move_to_target")
+"""Phases in which a lost grip is a slip (in reach_target the target takes the weight)."""
 """Phases silenced when a failed attempt re-enters phase I (move_to_object)."""
 
 
@@ -83,17 +86,17 @@ def regrasp_circuit(
     by = {layer.name: layer for layer in layers}
     retries = retry_names(max_attempts)
     overs = ["F1_over", "F2_over", "F3_over"]
-    rb = extend(by["receptor"], ["F1_lost", "F2_lost", "F3_lost", *overs, "stalled"],
-                [*retries, "close_timer"])  # fmt: skip
+    rb = extend(by["receptor"], ["F_lost", *overs, "stalled"], [*retries, "close_timer"])
     grip_w = GRIP_RAMP_N / FORCE_SPAN_N
+    # F_lost: the summed jaw force below T_a (a grip holds at least 2 T_a on two jaws).
+    for k in (1, 2, 3):
+        rb.current("F_lost", f"F{k}", -1.0)
+    rb.neuron("F_lost", first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
     for k in (1, 2, 3):
         grip, force = f"F{k}_grip", f"F{k}"
         row, col = rb.neurons.index(grip), rb.inputs.index(force)
         gain = float(rb.W[row, col])
         rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
-        lost = f"F{k}_lost"
-        rb.current(lost, force, -1.0)
-        rb.neuron(lost, 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
         over = f"F{k}_over"
         rb.current(over, force, 1.0)
         rb.neuron(
@@ -101,23 +104,27 @@ def regrasp_circuit(
         )
         for retry in retries:
             rb.current(grip, retry, -gain * grip_step_n / FORCE_SPAN_N)
-            rb.current(lost, retry, 0.5 * grip_step_n / FORCE_SPAN_N)
             rb.current(over, retry, -grip_step_n / FORCE_SPAN_N)
-        rb.current(over, retries[-1], -_OFF)
+    for retry in retries:
+        rb.current("F_lost", retry, grip_step_n / FORCE_SPAN_N)
     rb.current("stalled", "close_timer", 1.0)
-    # Half a timer step above STALL_LEVEL: the timer (k steps of dt / close_time) never
-    # stops inside the ramp, so stalled is always 0 or 1 and stall_done never half fires.
-    level = STALL_LEVEL + 0.5 * DT_S / close_time_s
+    # A quarter timer step above STALL_LEVEL: the timer (k half steps of dt / close_time
+    # from 0) never stops inside the ramp, so stalled is 0 or 1 and stall_done never half
+    # fires.
+    level = STALL_LEVEL + 0.25 * DT_S / close_time_s
     rb.neuron("stalled", -level + _RAMP / 2, e_hi=_RAMP)
 
-    db = extend(by["detector"], ["lost"], ["F1_lost", "F2_lost", "F3_lost"])
+    # grip: two of the three jaws above T_a (the paper's detector asks for all three).
+    db = extend(by["detector"])
+    row = db.neurons.index("grip")
+    db.W[row], db.V[row] = 0.0, 0.0
     for k in (1, 2, 3):
-        db.synapse("lost", f"F{k}_lost", 1.0, _OR_E)
-    db.neuron("lost", _OR_B)
+        db.synapse("grip", f"F{k}_grip", 1.0, _GRIP2["e"])
+    db.neuron("grip", _GRIP2["b"])
 
     ib = extend(by["inter"], ["hold_watch", "close_watch", "touched", "touch_edge", "Jaw_rush"],
                 [*retries, "F_contact", "touched"])  # fmt: skip
-    for name, phases in (("hold_watch", _RE_ENTERED[1:]), ("close_watch", _RE_ENTERED[:1])):
+    for name, phases in (("hold_watch", _HELD), ("close_watch", _RE_ENTERED[:1])):
         for phase in phases:
             ib.synapse(name, phase, 1.0, _WATCH["early"])
         ib.synapse(name, retries[-1], _WATCH["late_g"], _WATCH["late"])
@@ -133,16 +140,18 @@ def regrasp_circuit(
     ib.neuron("Jaw_rush", _NOT_TOUCHED["b"])
 
     tb = extend(by["transition"], ["slip_done", "stall_done"],
-                ["hold_watch", "close_watch", "lost", "stalled"])  # fmt: skip
-    for name, watch, det in (("slip_done", "hold_watch", "lost"),
+                ["hold_watch", "close_watch", "F_lost", "stalled", "F_contact"])  # fmt: skip
+    # Phase I is done only once no jaw touches: a failed attempt reopens before it retries.
+    tb.synapse("move_to_object_done", "F_contact", 1.0, _KILL)
+    for name, watch, det in (("slip_done", "hold_watch", "F_lost"),
                              ("stall_done", "close_watch", "stalled")):  # fmt: skip
         tb.synapse(name, watch, 1.0, _AND["c"])
         tb.synapse(name, det, 1.0, _AND["d"])
         tb.neuron(name, _AND["b"])
 
     cb = extend(by["command"], retries, ["slip_done", "stall_done", *retries])
-    for event in ("slip_done", "stall_done"):
-        cb.synapse("move_to_object", event, 1.0, _ENTER)
+    # A slip re-enters phase I; a stall only latches the next retry and squeezes on.
+    cb.synapse("move_to_object", "slip_done", 1.0, _ENTER)
     for phase in _RE_ENTERED:
         cb.synapse(phase, "move_to_object", 1.0, _KILL)
     for j, retry in enumerate(retries):
@@ -155,8 +164,8 @@ def regrasp_circuit(
         cb.synapse(retry, "move_to_object", 1.0, design["move"])
         cb.neuron(retry, design["b"])
 
-    mb = extend(by["motor"], ["close_timer"],
-                ["Jaw_rush", "touch_edge", "close_grasper", "close_timer", *overs])  # fmt: skip
+    mb = extend(by["motor"], ["close_timer"], ["Jaw_rush", "touch_edge", "close_grasper",
+                "touched", "move_to_object", "stall_done", "close_timer", *overs])  # fmt: skip
     lag = _JAW_TAU_S + DT_S
     # Jaw_track (force-cap) ramps at the squeeze speed; Jaw_rush adds the rest of the
     # closing speed until the first touch, which steps the command back by the lead.
@@ -167,10 +176,15 @@ def regrasp_circuit(
     mb.current("Jaw_c", "touch_edge", -pull_back / JAW_MAX_MM * lag / DT_S)
     for over in overs:
         mb.current("Jaw_c", over, -CAP_SPEED_MM_S / JAW_MAX_MM * lag)
-    # close_timer: the sample-and-hold of Jaw_c counting phase III time, 1 at close_time_s.
-    mb.current("close_timer", "close_grasper", lag / close_time_s)
+    # close_timer: a sample-and-hold like Jaw_c counting phase III time, at half speed until
+    # the first touch and full speed after it (1 at close_time_s plus half the time to the
+    # touch); jaw_off lets it leak and move_to_object clears it within a step.
+    mb.current("close_timer", "close_grasper", lag / close_time_s / 2)
+    mb.current("close_timer", "touched", lag / close_time_s / 2)
     mb.current("close_timer", "close_timer", 1.0)
     mb.synapse("close_timer", "jaw_off", lag / _JAW_TAU_S, 0.0)
+    mb.synapse("close_timer", "move_to_object", _CLEAR_G, 0.0)
+    mb.synapse("close_timer", "stall_done", _CLEAR_G, 0.0)
     mb.neuron("close_timer", 0.0, tau=_JAW_TAU_S)
     return replace_layers(
         layers,

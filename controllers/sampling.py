@@ -173,6 +173,8 @@ def layer_arrays(
     # The sequencer reads its own previous activity: teacher-forced with the sampled phase.
     sequencer = name in ("transition", "command")
     lookup = {c: cols[f"{c}@prev"] for c in COMMANDS} if sequencer else {}
+    # A neuron reading its own previous activity (an added latch) is fed ``<name>@prev``.
+    lookup |= {c: cols[f"{c}@prev"] for c in layer_neurons if f"{c}@prev" in cols}
     s = encode(np.stack([cols[r] for r in READINGS], axis=-1))
     for i, r in enumerate(READINGS):
         lookup[r] = s[:, i]

@@ -1,10 +1,11 @@
 """The ``regrasp`` circuit checked neuron by neuron against its plain-number statement.
 
 Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
-T_a = first + (a - 1) step on every jaw, counts a jaw below T_a / 2 as lost and opens the
-command while a jaw is above T_a + 3 N (but in the last attempt); phase III closes at the
-closing speed until the first touch, steps back by the lead, then squeezes slowly; a loss
-in IV-VI or phase III beyond close_time_s re-enters phase I and latches one more retry.
+T_a = first + (a - 1) step on two of the three jaws, counts the grip lost when the summed
+jaw force falls below T_a and opens the command while a jaw is above T_a + 1.5 N; phase III
+closes at the closing speed until the first touch, steps back by the lead, then squeezes
+slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and latches one
+more retry; phase III beyond its time limit latches one more retry and squeezes on.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def _retries(count: int) -> dict[str, float]:
 
 @pytest.mark.parametrize("count", [0, 1, 2, 3])
 def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
-    grip, lost = 3.0 + 4.0 * count, (3.0 + 4.0 * count) / 2
+    grip = 3.0 + 4.0 * count
     for f in np.linspace(0.0, 20.0, 801):
         forces = (f, f + 0.05, max(f - 0.05, 0.0))
         rec = evaluate(LAYERS["receptor"], encoded_forces(forces) | _retries(count))
@@ -46,14 +47,18 @@ def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
                 assert rec[f"F{k}_grip"] > 1 - 1e-9, (count, fk)
             if fk <= grip - 0.1:
                 assert rec[f"F{k}_grip"] < 1e-9, (count, fk)
-            if fk <= lost - 0.1:
-                assert rec[f"F{k}_lost"] > 1 - 1e-9, (count, fk)
-            if fk >= lost + 0.1:
-                assert rec[f"F{k}_lost"] < 1e-9, (count, fk)
-        det = evaluate(LAYERS["detector"], rec)
-        assert det["lost"] == float(any(rec[f"F{k}_lost"] == 1.0 for k in (1, 2, 3))) or any(
-            0.0 < rec[f"F{k}_lost"] < 1.0 for k in (1, 2, 3)
-        )
+        total = sum(forces)
+        if total <= grip - 0.1:
+            assert rec["F_lost"] > 1 - 1e-9, (count, total)
+        if total >= grip + 0.1:
+            assert rec["F_lost"] < 1e-9, (count, total)
+
+
+def test_grip_detector_needs_two_of_the_three_jaws() -> None:
+    for values in itertools.product(EDGE, repeat=3):
+        inputs = {f"F{k}_grip": v for k, v in enumerate(values, start=1)}
+        out = evaluate(LAYERS["detector"], inputs)
+        assert out["grip"] == float(sum(v > 0.5 for v in values) >= 2), values
 
 
 def test_timer_receptor() -> None:
@@ -65,12 +70,12 @@ def test_timer_receptor() -> None:
             assert rec["stalled"] == 0.0
 
 
-def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt() -> None:
+def test_cap_receptors_grade_the_force_above_the_cap_in_every_attempt() -> None:
     for count in (0, 1, 2, 3):
-        cap = 3.0 + 4.0 * count + 3.0
+        cap = 3.0 + 4.0 * count + CAP_MARGIN_N
         for f in np.linspace(0.0, 25.0, 501):
             rec = evaluate(LAYERS["receptor"], encoded_forces((f, 0.0, 0.0)) | _retries(count))
-            expected = 0.0 if count == 3 else float(np.clip((f - cap) / 2.0, 0.0, 1.0))
+            expected = float(np.clip((f - cap) / 2.0, 0.0, 1.0))
             assert rec["F1_over"] == pytest.approx(expected, abs=1e-9), (count, f)
 
 
@@ -92,28 +97,36 @@ def test_watch_rush_and_failure_events_are_their_logic() -> None:
     for phase in PHASES:
         for last in (0.0, 0.005, 0.4, 0.9, 1.0):  # the Obj design: yields from 0.4 on
             out = evaluate(inter, {phase: 1.0, "retry_3": last})
-            holding = phase in ("lift_object", "move_to_target", "reach_target")
+            holding = phase in ("lift_object", "move_to_target")
             assert out["hold_watch"] == float(holding and last < 0.1), (phase, last)
             closing = phase == "close_grasper"
             assert out["close_watch"] == float(closing and last < 0.1), (phase, last)
     for watch, det in itertools.product(EDGE, EDGE):
-        out = evaluate(trans, {"hold_watch": watch, "lost": det,
+        out = evaluate(trans, {"hold_watch": watch, "F_lost": det,
                                "close_watch": watch, "stalled": det})  # fmt: skip
         expected = float(watch > 0.5 and det > 0.5)
         assert out["slip_done"] == expected and out["stall_done"] == expected
 
 
-def test_a_failure_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
+def test_a_slip_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
     command = LAYERS["command"]
-    for event in ("slip_done", "stall_done"):
-        for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
-            entered = evaluate(command, {phase: 1.0, event: 1.0})
-            assert entered["move_to_object"] == 1.0 and entered[phase] == 1.0
-            after = evaluate(command, {phase: 1.0, "move_to_object": 1.0, event: 1.0})
-            assert after[phase] == 0.0 and after["move_to_object"] == 1.0
+    for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
+        entered = evaluate(command, {phase: 1.0, "slip_done": 1.0})
+        assert entered["move_to_object"] == 1.0 and entered[phase] == 1.0
+        after = evaluate(command, {phase: 1.0, "move_to_object": 1.0, "slip_done": 1.0})
+        assert after[phase] == 0.0 and after["move_to_object"] == 1.0
+    stalled = evaluate(command, {"close_grasper": 1.0, "stall_done": 1.0})
+    assert stalled["close_grasper"] == 1.0 and stalled["move_to_object"] == 0.0
     for k, cmd in enumerate(COMMANDS):  # without an event every phase keeps itself
         out = evaluate(command, {cmd: 1.0})
         assert [out[c] for c in COMMANDS] == [float(j == k) for j in range(len(COMMANDS))]
+
+
+def test_phase_one_is_done_only_once_no_jaw_touches() -> None:
+    trans = LAYERS["transition"]
+    for far, contact in itertools.product(EDGE, EDGE):
+        out = evaluate(trans, {"move_to_object": 1.0, "obj_far": far, "F_contact": contact})
+        assert out["move_to_object_done"] == float(far < 0.5 and contact < 0.5), (far, contact)
 
 
 def test_retry_latches_count_each_failure_once() -> None:
@@ -132,20 +145,26 @@ def test_retry_latches_count_each_failure_once() -> None:
             assert out[name] == float(expected), (inputs, name)
 
 
-def test_timer_counts_phase_three_holds_and_resets() -> None:
+def test_timer_counts_phase_three_at_half_speed_until_the_touch_and_resets() -> None:
     motor = LAYERS["motor"]
     row = motor.neurons.index("close_timer")
-    u = np.zeros(motor.n)
-    for step in range(1, 101):
+
+    def step(u: np.ndarray, **inputs: float) -> np.ndarray:
         y = min(max(u[row], 0.0), 1.0)
-        u = evaluate(motor, {"close_grasper": 1.0, "close_timer": y, "jaw_off": 0.0}, u)["_u"]
-        if step <= 200:
-            assert u[row] == pytest.approx(step * 0.1 / 20.0, abs=1e-12)
+        return evaluate(motor, {**inputs, "close_timer": y}, u)["_u"]
+
+    u = np.zeros(motor.n)
+    for k in range(1, 41):
+        u = step(u, close_grasper=1.0)
+        assert u[row] == pytest.approx(k * 0.1 / 40.0, abs=1e-12)
+    for k in range(1, 41):
+        u = step(u, close_grasper=1.0, touched=1.0)
+        assert u[row] == pytest.approx(0.1 + k * 0.1 / 20.0, abs=1e-12)
     held = u[row]
-    u = evaluate(motor, {"close_timer": held}, u)["_u"]
-    assert u[row] == pytest.approx(held, abs=1e-15)
-    u = evaluate(motor, {"close_timer": held, "jaw_off": 1.0}, u)["_u"]
-    assert u[row] == pytest.approx(0.75 * held, abs=1e-12)
+    assert step(u)[row] == pytest.approx(held, abs=1e-15)
+    assert step(u, jaw_off=1.0)[row] == pytest.approx(0.75 * held, abs=1e-12)
+    for clear in ("move_to_object", "stall_done"):
+        assert abs(step(u, close_grasper=1.0, touched=1.0, **{clear: 1.0})[row]) < 1e-5
 
 
 def test_jaw_command_closes_steps_back_at_the_touch_then_squeezes_slowly() -> None:
@@ -204,7 +223,7 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
     derived circuit agree on random situations (forces kept off the switching ramps)."""
     rng = np.random.default_rng(3)
     logic = ["close_grasper", "lift_object", "move_to_target", "reach_target", "touched",
-             "F_contact", "hold_watch", "close_watch", "lost", "stalled", "move_to_object",
+             "F_contact", "hold_watch", "close_watch", "F_lost", "stalled", "move_to_object",
              "slip_done", "stall_done"]  # fmt: skip
     checked = 0
     for _ in range(600):
@@ -214,7 +233,7 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
         cols |= _retries(count)
         grip = 3.0 + 4.0 * count
         forces = rng.uniform(0.0, 25.0, 3)
-        if np.any(np.abs(np.subtract.outer(forces, [grip, grip / 2])) < 0.15):
+        if np.any(np.abs(forces - grip) < 0.15) or abs(forces.sum() - grip) < 0.15:
             continue
         cols |= {f"F{k}": float(forces[k - 1]) for k in (1, 2, 3)}
         targets = regrasp_targets(
