@@ -214,10 +214,11 @@ def regrasp_targets(
         force = cols[f"F{k}"]
         out[f"F{k}_grip"] = _flag(force > grip)
         out[f"F{k}_over"] = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
-    out["F_lost"] = _flag(cols["F1"] + cols["F2"] + cols["F3"] < grip)
+        out[f"F{k}_lost"] = _flag(force < grip / 2)
     out["grip"] = _flag(sum(out[f"F{k}_grip"] for k in (1, 2, 3)) >= 2)
+    out["lost"] = _flag(sum(out[f"F{k}_lost"] for k in (1, 2, 3)) >= 2)
     out.update(regrasp_inter_targets(cols))
-    out["slip_done"] = _flag(on["hold_watch"] & on["F_lost"])
+    out["slip_done"] = _flag(on["hold_watch"] & on["lost"])
     out["stall_done"] = _flag(on["close_watch"] & on["stalled"])
     fresh = (on["slip_done"] | on["stall_done"]) & ~on["move_to_object"]
     below = np.ones_like(done, dtype=bool)

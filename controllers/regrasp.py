@@ -56,9 +56,11 @@ _WATCH = {"b": -13.95, "early": 31.0, "late_g": 10.0, "late": -30.0}
 # Command AND detector literal (the transition layer's design).
 _AND = {"b": -34.85, "c": 23.375, "d": 25.5}
 _NOT_TOUCHED = {"b": -8.975, "c": 22.45, "d": -24.5}
-_GRIP2 = {"b": -10.0, "e": 8.0}
-"""2-of-3: off while the F_k_grip sum <= 1.25, on from 1.8 (two jaws within 0.1 of on)."""
+_TWO_OF_3 = {"b": -10.0, "e": 8.0}
+"""2-of-3 (grip, lost): off while the inputs sum to <= 1.25, on from 1.8 (two within 0.1 of on)."""
 _ENTER, _KILL = 22.0, -80.0
+_OFF = 10.0
+"""A current that holds a receptor silent (the caps during the last attempt)."""
 _CLEAR_G = 1e6
 """Shunt of close_timer while move_to_object is on: it keeps at most 1e-5 of its value."""
 _JAW_TAU_S = MOTOR_TAU_S[3]
@@ -86,17 +88,16 @@ def regrasp_circuit(
     by = {layer.name: layer for layer in layers}
     retries = retry_names(max_attempts)
     overs = ["F1_over", "F2_over", "F3_over"]
-    rb = extend(by["receptor"], ["F_lost", *overs, "stalled"], [*retries, "close_timer"])
+    lost = ["F1_lost", "F2_lost", "F3_lost"]
+    rb = extend(by["receptor"], [*lost, *overs, "stalled"], [*retries, "close_timer"])
     grip_w = GRIP_RAMP_N / FORCE_SPAN_N
-    # F_lost: the summed jaw force below T_a (a grip holds at least 2 T_a on two jaws).
-    for k in (1, 2, 3):
-        rb.current("F_lost", f"F{k}", -1.0)
-    rb.neuron("F_lost", first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
     for k in (1, 2, 3):
         grip, force = f"F{k}_grip", f"F{k}"
         row, col = rb.neurons.index(grip), rb.inputs.index(force)
         gain = float(rb.W[row, col])
         rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
+        rb.current(lost[k - 1], force, -1.0)
+        rb.neuron(lost[k - 1], 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
         over = f"F{k}_over"
         rb.current(over, force, 1.0)
         rb.neuron(
@@ -104,9 +105,9 @@ def regrasp_circuit(
         )
         for retry in retries:
             rb.current(grip, retry, -gain * grip_step_n / FORCE_SPAN_N)
+            rb.current(lost[k - 1], retry, 0.5 * grip_step_n / FORCE_SPAN_N)
             rb.current(over, retry, -grip_step_n / FORCE_SPAN_N)
-    for retry in retries:
-        rb.current("F_lost", retry, grip_step_n / FORCE_SPAN_N)
+        rb.current(over, retries[-1], -_OFF)
     rb.current("stalled", "close_timer", 1.0)
     # A quarter timer step above STALL_LEVEL: the timer (k half steps of dt / close_time
     # from 0) never stops inside the ramp, so stalled is 0 or 1 and stall_done never half
@@ -114,13 +115,12 @@ def regrasp_circuit(
     level = STALL_LEVEL + 0.25 * DT_S / close_time_s
     rb.neuron("stalled", -level + _RAMP / 2, e_hi=_RAMP)
 
-    # grip: two of the three jaws above T_a (the paper's detector asks for all three).
-    db = extend(by["detector"])
-    row = db.neurons.index("grip")
-    db.W[row], db.V[row] = 0.0, 0.0
+    # grip: two of the three jaws above T_a (the paper's detector asks for all three);
+    # lost: two of the three below T_a / 2 (a two-jaw grip has let go).
+    db = extend(by["detector"], ["lost"], lost)
     for k in (1, 2, 3):
-        db.synapse("grip", f"F{k}_grip", 1.0, _GRIP2["e"])
-    db.neuron("grip", _GRIP2["b"])
+        db.synapse("lost", lost[k - 1], 1.0, _TWO_OF_3["e"])
+    db.neuron("lost", _TWO_OF_3["b"])
 
     ib = extend(by["inter"], ["hold_watch", "close_watch", "touched", "touch_edge", "Jaw_rush"],
                 [*retries, "F_contact", "touched"])  # fmt: skip
@@ -140,10 +140,10 @@ def regrasp_circuit(
     ib.neuron("Jaw_rush", _NOT_TOUCHED["b"])
 
     tb = extend(by["transition"], ["slip_done", "stall_done"],
-                ["hold_watch", "close_watch", "F_lost", "stalled", "F_contact"])  # fmt: skip
+                ["hold_watch", "close_watch", "lost", "stalled", "F_contact"])  # fmt: skip
     # Phase I is done only once no jaw touches: a failed attempt reopens before it retries.
     tb.synapse("move_to_object_done", "F_contact", 1.0, _KILL)
-    for name, watch, det in (("slip_done", "hold_watch", "F_lost"),
+    for name, watch, det in (("slip_done", "hold_watch", "lost"),
                              ("stall_done", "close_watch", "stalled")):  # fmt: skip
         tb.synapse(name, watch, 1.0, _AND["c"])
         tb.synapse(name, det, 1.0, _AND["d"])
