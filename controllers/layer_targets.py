@@ -208,15 +208,16 @@ def regrasp_targets(
     retries = sorted((n for n in cols if n.startswith("retry_")), key=lambda n: int(n[6:]))
     done = sum(_flag(cols[r] > 0.5) for r in retries)
     grip = first_n + step_n * done
+    last = cols[retries[-1]] > 0.5
     on = {name: cols[name] > 0.5 for name in cols}
     out: Columns = {}
     for k in (1, 2, 3):
         force = cols[f"F{k}"]
         out[f"F{k}_grip"] = _flag(force > grip)
-        out[f"F{k}_over"] = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
+        over = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
+        out[f"F{k}_over"] = np.where(last, 0.0, over)
         out[f"F{k}_lost"] = _flag(force < grip / 2)
-    out["grip"] = _flag(sum(out[f"F{k}_grip"] for k in (1, 2, 3)) >= 2)
-    out["lost"] = _flag(sum(out[f"F{k}_lost"] for k in (1, 2, 3)) >= 2)
+    out["lost"] = _flag(np.asarray(sum(out[f"F{k}_lost"] for k in (1, 2, 3)) >= 2))
     out.update(regrasp_inter_targets(cols))
     out["slip_done"] = _flag(on["hold_watch"] & on["lost"])
     out["stall_done"] = _flag(on["close_watch"] & on["stalled"])
@@ -257,8 +258,10 @@ def regrasp_training_columns(cols: Columns, th: Thresholds) -> Columns:
     rng = np.random.default_rng(seed[:64])
     n = cols["F1"].shape[0]
     count = rng.integers(0, DEFAULT_MAX_ATTEMPTS, n)
-    state: Columns = {f"retry_{j}": _flag(count >= j) for j in range(1, DEFAULT_MAX_ATTEMPTS)}
-    state["touched@prev"] = _flag(rng.random(n) < 0.5)
+    state: Columns = {
+        f"retry_{j}": _flag(np.asarray(count >= j)) for j in range(1, DEFAULT_MAX_ATTEMPTS)
+    }
+    state["touched@prev"] = _flag(np.asarray(rng.random(n) < 0.5))
     return state | regrasp_inter_targets(cols | state)
 
 

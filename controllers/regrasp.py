@@ -1,23 +1,23 @@
 """The ``regrasp`` grasp mode's circuit: a light grip first, and a firmer one after each failure.
 
 Built on the force-cap sample-and-hold jaw command (``controllers.grasp_modes``), which
-closes at the closing speed until a jaw touches the object, steps back by the lead the
-graspable object is touched yet) and holds from the grasp-to-lift hand-over on. Attempt
-``a`` (1..K) hands over at the grip threshold ``T_a = first_grip + (a - 1) * grip_step`` on
-every jaw. An attempt fails when
+closes at the closing speed until a jaw touches the object, steps back by the lead of the
+command over the muscle, squeezes slowly and holds from the grasp-to-lift hand-over on.
+Attempt ``a`` (1..K) hands over at the grip threshold ``T_a = first_grip + (a - 1) *
+grip_step`` on every jaw, each jaw capped at ``T_a + CAP_MARGIN_N`` but in the last
+attempt. An attempt fails when
 
-- the grip is lost while lifting, moving or placing (phases IV-VI): a jaw's force falls
-  below ``T_a / 2`` (``slip_done``), or
-- the jaws close past the object: phase III lasts longer than ``close_time_s`` without the
-  grip (``stall_done``: the command has reached full contraction, or the squeeze stopped,
-  without every jaw at T_a).
+- the grip is lost while lifting or moving (phases IV-V): two jaws fall below ``T_a / 2``
+  (``slip_done``); the failure re-enters phase I, which ends only once no jaw touches, and
+  the grasper reaches the object again; or
+- phase III runs out of time without the grip (``stall_done``, ``close_timer``): the
+  squeeze goes on at the next threshold, without reopening.
 
-Either event re-enters phase I (the jaw command opens, the grasper hovers above the object
-and reaches it again) and advances the attempt counter, a thermometer code of latches
-``retry_1 .. retry_{K-1}``; each latched retry raises every grip receptor's threshold by
-``grip_step`` and every loss receptor's by half of it. After the last attempt the watch
-neurons are silenced and a failure runs on as in the paper's network. docs/controller.md
-draws the circuit.
+Either event advances the attempt counter, a thermometer code of latches
+``retry_1 .. retry_{K-1}``; each latched retry raises every grip receptor's threshold and
+cap by ``grip_step`` and every loss receptor's by half of it. After the last attempt the
+watch neurons are silenced and a failure runs on as in the paper's network.
+docs/controller.md draws the circuit and gives the reasons for the thresholds.
 """
 
 from __future__ import annotations

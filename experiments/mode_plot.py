@@ -1,8 +1,9 @@
 """The grasp-mode comparison figure of ``grasper sim --sweep N --compare-modes --plot P``.
 
 Two panels over the same sweep tasks, one box per grasp mode: the peak jaw force of each
-episode (with the grip threshold and, for fragile objects, the crush force drawn as
-lines), and the permanent deformation of each episode (deformable objects). Each box is
+episode (with the paper's grip threshold and, for fragile or deformable objects, the
+crush or yield force drawn as lines), and the permanent deformation of each episode
+(deformable objects). Each box is
 labelled with the mode's success and crushed rates.
 """
 
@@ -35,11 +36,15 @@ def modes_figure(results: dict[str, SweepResult], crush_force_n: float | None) -
     peaks = [[e["max_jaw_force_n"] for e in results[n].episodes] for n in names]
     dents = [[e["deformation_mm"] for e in results[n].episodes] for n in names]
     ax_force.boxplot(peaks, tick_labels=labels)
-    ax_force.axhline(GRIP_FORCE_N, color="tab:green", ls="--", label="grip threshold")
+    ax_force.axhline(GRIP_FORCE_N, color="tab:green", ls="--", label="paper's grip threshold")
     if crush_force_n is not None:
         ax_force.axhline(crush_force_n, color="tab:red", ls=":", label="crush force")
     ax_force.set_ylabel("peak jaw force (N)")
     ax_force.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    yield_n = results[names[0]].episodes[0]["task"]["object"].get("yield_force_n")
+    if yield_n is not None:
+        ax_force.axhline(yield_n, color="tab:purple", ls="-.", label="yield force (dents above)")
+        ax_force.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax_dent.boxplot(dents, tick_labels=labels)
     ax_dent.set_ylabel("permanent deformation (mm)")
     n = len(results[names[0]].episodes)

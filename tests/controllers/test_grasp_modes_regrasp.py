@@ -1,11 +1,12 @@
 """The ``regrasp`` circuit checked neuron by neuron against its plain-number statement.
 
 Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
-T_a = first + (a - 1) step on two of the three jaws, counts the grip lost when the summed
-jaw force falls below T_a and opens the command while a jaw is above T_a + 1.5 N; phase III
-closes at the closing speed until the first touch, steps back by the lead, then squeezes
-slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and latches one
-more retry; phase III beyond its time limit latches one more retry and squeezes on.
+T_a = first + (a - 1) step on every jaw, counts the grip lost when two jaws fall below
+T_a / 2 and opens the command while a jaw is above T_a + 1.5 N (but in the last attempt);
+phase III closes at the closing speed until the first touch, steps back by the lead, then
+squeezes slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and
+latches one more retry; phase III beyond its time limit latches one more retry and
+squeezes on.
 """
 
 from __future__ import annotations
@@ -47,18 +48,17 @@ def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
                 assert rec[f"F{k}_grip"] > 1 - 1e-9, (count, fk)
             if fk <= grip - 0.1:
                 assert rec[f"F{k}_grip"] < 1e-9, (count, fk)
-        total = sum(forces)
-        if total <= grip - 0.1:
-            assert rec["F_lost"] > 1 - 1e-9, (count, total)
-        if total >= grip + 0.1:
-            assert rec["F_lost"] < 1e-9, (count, total)
+            if fk <= grip / 2 - 0.1:
+                assert rec[f"F{k}_lost"] > 1 - 1e-9, (count, fk)
+            if fk >= grip / 2 + 0.1:
+                assert rec[f"F{k}_lost"] < 1e-9, (count, fk)
 
 
-def test_grip_detector_needs_two_of_the_three_jaws() -> None:
+def test_loss_detector_needs_two_of_the_three_jaws() -> None:
     for values in itertools.product(EDGE, repeat=3):
-        inputs = {f"F{k}_grip": v for k, v in enumerate(values, start=1)}
+        inputs = {f"F{k}_lost": v for k, v in enumerate(values, start=1)}
         out = evaluate(LAYERS["detector"], inputs)
-        assert out["grip"] == float(sum(v > 0.5 for v in values) >= 2), values
+        assert out["lost"] == float(sum(v > 0.5 for v in values) >= 2), values
 
 
 def test_timer_receptor() -> None:
@@ -70,12 +70,12 @@ def test_timer_receptor() -> None:
             assert rec["stalled"] == 0.0
 
 
-def test_cap_receptors_grade_the_force_above_the_cap_in_every_attempt() -> None:
+def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt() -> None:
     for count in (0, 1, 2, 3):
         cap = 3.0 + 4.0 * count + CAP_MARGIN_N
         for f in np.linspace(0.0, 25.0, 501):
             rec = evaluate(LAYERS["receptor"], encoded_forces((f, 0.0, 0.0)) | _retries(count))
-            expected = float(np.clip((f - cap) / 2.0, 0.0, 1.0))
+            expected = 0.0 if count == 3 else float(np.clip((f - cap) / 2.0, 0.0, 1.0))
             assert rec["F1_over"] == pytest.approx(expected, abs=1e-9), (count, f)
 
 
@@ -102,7 +102,7 @@ def test_watch_rush_and_failure_events_are_their_logic() -> None:
             closing = phase == "close_grasper"
             assert out["close_watch"] == float(closing and last < 0.1), (phase, last)
     for watch, det in itertools.product(EDGE, EDGE):
-        out = evaluate(trans, {"hold_watch": watch, "F_lost": det,
+        out = evaluate(trans, {"hold_watch": watch, "lost": det,
                                "close_watch": watch, "stalled": det})  # fmt: skip
         expected = float(watch > 0.5 and det > 0.5)
         assert out["slip_done"] == expected and out["stall_done"] == expected
@@ -223,7 +223,7 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
     derived circuit agree on random situations (forces kept off the switching ramps)."""
     rng = np.random.default_rng(3)
     logic = ["close_grasper", "lift_object", "move_to_target", "reach_target", "touched",
-             "F_contact", "hold_watch", "close_watch", "F_lost", "stalled", "move_to_object",
+             "F_contact", "hold_watch", "close_watch", "lost", "stalled", "move_to_object",
              "slip_done", "stall_done"]  # fmt: skip
     checked = 0
     for _ in range(600):
@@ -233,7 +233,7 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
         cols |= _retries(count)
         grip = 3.0 + 4.0 * count
         forces = rng.uniform(0.0, 25.0, 3)
-        if np.any(np.abs(forces - grip) < 0.15) or abs(forces.sum() - grip) < 0.15:
+        if np.any(np.abs(np.subtract.outer(forces, [grip, grip / 2])) < 0.15):
             continue
         cols |= {f"F{k}": float(forces[k - 1]) for k in (1, 2, 3)}
         targets = regrasp_targets(

@@ -51,7 +51,7 @@ def test_regrasp_is_recorded_with_its_parameters_and_counts_attempts(
         trial = end["trial"]
         assert trial["config"]["grasp_mode"] == {
             "name": "regrasp", "closing_speed_mm_s": 2.0, "squeeze_speed_mm_s": 0.5,
-            "max_attempts": 2, "first_grip_n": 3.0, "grip_step_n": 6.0, "close_time_s": 20.0,
+            "max_attempts": 2, "first_grip_n": 3.0, "grip_step_n": 3.0, "close_time_s": 10.0,
         }  # fmt: skip
         summary = c.get(f"/trials/{trial['id']}").json()["summary"]
         assert summary["attempts"] in (1, 2) and summary["crushed"] is False

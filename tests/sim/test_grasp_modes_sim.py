@@ -12,6 +12,7 @@ import pytest
 
 from controllers import GrasperController
 from controllers.grasp_modes import GRASP_MODES, GraspMode
+from controllers.regrasp import retry_names
 from experiments.sweep import run_sweep
 from sim.episode import EpisodeResult, run_episode
 from sim.objects import PRESETS
@@ -25,6 +26,7 @@ FRAGILE_SEED = 1878776328
 """A 565 g sphere, crush force 19.4 N, of ``--sweep --fragile --seed 0``."""
 RETRIED_SEED = 336614359
 """A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)."""
+RETRIES = retry_names(GraspMode("regrasp").max_attempts)
 
 
 async def _run(task: TaskSpec, mode: GraspMode) -> EpisodeResult:
@@ -48,15 +50,16 @@ async def test_each_mode_picks_and_places_the_paper_cube(name: str) -> None:
     assert result.success, result.reason
     phases = [p.phase for p in result.phases]
     assert phases == list(range(1, 10)) or (name == "regrasp" and phases[-7:] == list(range(3, 10)))
-    grip = next(s for s in result.steps if s.phase == 4)
-    attempt = sum(grip.activities.get(r, 0) > 0.5 for r in ("retry_1", "retry_2"))
+    # The grip that carried the object: the last hand-over to phase IV.
+    grip = next(s for s in reversed(result.steps) if s.phase == 4)
+    attempt = sum(grip.activities.get(r, 0) > 0.5 for r in RETRIES)
     assert min(grip.jaw_forces) > GraspMode(name).grip_thresholds_n(15.0)[attempt]
     names = set(result.steps[0].activities)
     added = {"force-inhibit": {"F_squeeze", "squeeze_brake"}, "force-cap": {"Jaw_track"},
-             "regrasp": {"retry_1", "retry_2", "slip_done", "stall_done", "touched"}}  # fmt: skip
+             "regrasp": {*RETRIES, "slip_done", "stall_done", "touched"}}  # fmt: skip
     assert added.get(name, set()) <= names
     assert result.attempts == 1 + sum(result.steps[-1].activities.get(r, 0) > 0.5
-                                      for r in ("retry_1", "retry_2"))  # fmt: skip
+                                      for r in RETRIES)  # fmt: skip
 
 
 async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
@@ -69,7 +72,7 @@ async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
     assert original.crushed and not original.success
     regrasp = await _run(task, GraspMode("regrasp"))
     assert regrasp.success, regrasp.reason
-    assert regrasp.max_jaw_force_n < crush and regrasp.attempts == 1
+    assert regrasp.max_jaw_force_n < crush / 2
 
 
 async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> None:
@@ -78,7 +81,8 @@ async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> No
     assert result.success, result.reason
     assert result.attempts >= 2
     phases = [p.phase for p in result.phases]
-    assert phases.count(1) == result.attempts  # each attempt starts again from phase I
+    # A slip starts again from phase I; a stall squeezes on at the next threshold.
+    assert 1 <= phases.count(1) <= result.attempts
 
 
 async def test_force_cap_holds_the_jaw_command_from_the_hand_over_to_release() -> None:
@@ -164,5 +168,5 @@ def test_a_regrasp_sweep_reports_the_grasp_attempts() -> None:
     result = run_sweep(2, seed=0, workers=1, grasp_mode=GraspMode("regrasp"))
     assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, RETRIED_SEED]
     attempts = [e["grasp_attempts"] for e in result.episodes]
-    assert attempts[0] == 1 and attempts[1] >= 2
+    assert attempts[0] >= 1 and attempts[1] >= 2
     assert result.summary()["attempts_mean"] == sum(attempts) / 2
