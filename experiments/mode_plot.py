@@ -28,7 +28,7 @@ def modes_figure(results: dict[str, SweepResult], crush_force_n: float | None) -
     names = list(results)
     labels = [
         f"{name}\n{100 * r.success_rate:.0f} % placed,"
-        f" {100 * r.summary()['crushed_rate']:.0f} % crushed"
+        f"\n{100 * r.summary()['crushed_rate']:.0f} % crushed"
         for name, r in results.items()
     ]
     fig = Figure(figsize=(9, 7), layout="constrained")
