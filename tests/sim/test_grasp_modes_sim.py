@@ -50,8 +50,10 @@ async def test_each_mode_picks_and_places_the_paper_cube(name: str) -> None:
     assert result.success, result.reason
     phases = [p.phase for p in result.phases]
     assert phases == list(range(1, 10)) or (name == "regrasp" and phases[-7:] == list(range(3, 10)))
-    # The grip that carried the object: the last hand-over to phase IV.
-    grip = next(s for s in reversed(result.steps) if s.phase == 4)
+    # The grip that carried the object: the first step of the last phase IV.
+    steps = result.steps
+    grip = next(s for k, s in reversed(list(enumerate(steps)))
+                if s.phase == 4 and (k == 0 or steps[k - 1].phase != 4))  # fmt: skip
     attempt = sum(grip.activities.get(r, 0) > 0.5 for r in RETRIES)
     assert min(grip.jaw_forces) > GraspMode(name).grip_thresholds_n(15.0)[attempt]
     names = set(result.steps[0].activities)
