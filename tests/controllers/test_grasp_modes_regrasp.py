@@ -1,10 +1,12 @@
 """The ``regrasp`` circuit checked neuron by neuron against its plain-number statement.
 
 Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
-T_a = first + (a - 1) step on every jaw, counts a jaw below T_a / 2 as lost and opens the
-command while a jaw is above T_a + 3 N (but in the last attempt); phase III closes at the
-closing speed until the first touch, steps back by the lead, then squeezes slowly; a loss
-in IV-VI or phase III beyond close_time_s re-enters phase I and latches one more retry.
+T_a = first + (a - 1) step on every jaw, counts the grip lost when two jaws fall below
+T_a / 2 and opens the command while a jaw is above T_a + 1.5 N (but in the last attempt);
+phase III closes at the closing speed until the first touch, steps back by the lead, then
+squeezes slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and
+latches one more retry; phase III beyond its time limit latches one more retry and
+squeezes on.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ def _retries(count: int) -> dict[str, float]:
 
 @pytest.mark.parametrize("count", [0, 1, 2, 3])
 def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
-    grip, lost = 3.0 + 4.0 * count, (3.0 + 4.0 * count) / 2
+    grip = 3.0 + 4.0 * count
     for f in np.linspace(0.0, 20.0, 801):
         forces = (f, f + 0.05, max(f - 0.05, 0.0))
         rec = evaluate(LAYERS["receptor"], encoded_forces(forces) | _retries(count))
@@ -46,14 +48,17 @@ def test_grip_and_loss_receptors_follow_the_attempt(count: int) -> None:
                 assert rec[f"F{k}_grip"] > 1 - 1e-9, (count, fk)
             if fk <= grip - 0.1:
                 assert rec[f"F{k}_grip"] < 1e-9, (count, fk)
-            if fk <= lost - 0.1:
+            if fk <= grip / 2 - 0.1:
                 assert rec[f"F{k}_lost"] > 1 - 1e-9, (count, fk)
-            if fk >= lost + 0.1:
+            if fk >= grip / 2 + 0.1:
                 assert rec[f"F{k}_lost"] < 1e-9, (count, fk)
-        det = evaluate(LAYERS["detector"], rec)
-        assert det["lost"] == float(any(rec[f"F{k}_lost"] == 1.0 for k in (1, 2, 3))) or any(
-            0.0 < rec[f"F{k}_lost"] < 1.0 for k in (1, 2, 3)
-        )
+
+
+def test_loss_detector_needs_two_of_the_three_jaws() -> None:
+    for values in itertools.product(EDGE, repeat=3):
+        inputs = {f"F{k}_lost": v for k, v in enumerate(values, start=1)}
+        out = evaluate(LAYERS["detector"], inputs)
+        assert out["lost"] == float(sum(v > 0.5 for v in values) >= 2), values
 
 
 def test_timer_receptor() -> None:
@@ -67,7 +72,7 @@ def test_timer_receptor() -> None:
 
 def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt() -> None:
     for count in (0, 1, 2, 3):
-        cap = 3.0 + 4.0 * count + 3.0
+        cap = 3.0 + 4.0 * count + CAP_MARGIN_N
         for f in np.linspace(0.0, 25.0, 501):
             rec = evaluate(LAYERS["receptor"], encoded_forces((f, 0.0, 0.0)) | _retries(count))
             expected = 0.0 if count == 3 else float(np.clip((f - cap) / 2.0, 0.0, 1.0))
@@ -92,7 +97,7 @@ def test_watch_rush_and_failure_events_are_their_logic() -> None:
     for phase in PHASES:
         for last in (0.0, 0.005, 0.4, 0.9, 1.0):  # the Obj design: yields from 0.4 on
             out = evaluate(inter, {phase: 1.0, "retry_3": last})
-            holding = phase in ("lift_object", "move_to_target", "reach_target")
+            holding = phase in ("lift_object", "move_to_target")
             assert out["hold_watch"] == float(holding and last < 0.1), (phase, last)
             closing = phase == "close_grasper"
             assert out["close_watch"] == float(closing and last < 0.1), (phase, last)
@@ -103,17 +108,25 @@ def test_watch_rush_and_failure_events_are_their_logic() -> None:
         assert out["slip_done"] == expected and out["stall_done"] == expected
 
 
-def test_a_failure_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
+def test_a_slip_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
     command = LAYERS["command"]
-    for event in ("slip_done", "stall_done"):
-        for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
-            entered = evaluate(command, {phase: 1.0, event: 1.0})
-            assert entered["move_to_object"] == 1.0 and entered[phase] == 1.0
-            after = evaluate(command, {phase: 1.0, "move_to_object": 1.0, event: 1.0})
-            assert after[phase] == 0.0 and after["move_to_object"] == 1.0
+    for phase in ("close_grasper", "lift_object", "move_to_target", "reach_target"):
+        entered = evaluate(command, {phase: 1.0, "slip_done": 1.0})
+        assert entered["move_to_object"] == 1.0 and entered[phase] == 1.0
+        after = evaluate(command, {phase: 1.0, "move_to_object": 1.0, "slip_done": 1.0})
+        assert after[phase] == 0.0 and after["move_to_object"] == 1.0
+    stalled = evaluate(command, {"close_grasper": 1.0, "stall_done": 1.0})
+    assert stalled["close_grasper"] == 1.0 and stalled["move_to_object"] == 0.0
     for k, cmd in enumerate(COMMANDS):  # without an event every phase keeps itself
         out = evaluate(command, {cmd: 1.0})
         assert [out[c] for c in COMMANDS] == [float(j == k) for j in range(len(COMMANDS))]
+
+
+def test_phase_one_is_done_only_once_no_jaw_touches() -> None:
+    trans = LAYERS["transition"]
+    for far, contact in itertools.product(EDGE, EDGE):
+        out = evaluate(trans, {"move_to_object": 1.0, "obj_far": far, "F_contact": contact})
+        assert out["move_to_object_done"] == float(far < 0.5 and contact < 0.5), (far, contact)
 
 
 def test_retry_latches_count_each_failure_once() -> None:
@@ -132,20 +145,26 @@ def test_retry_latches_count_each_failure_once() -> None:
             assert out[name] == float(expected), (inputs, name)
 
 
-def test_timer_counts_phase_three_holds_and_resets() -> None:
+def test_timer_counts_phase_three_at_half_speed_until_the_touch_and_resets() -> None:
     motor = LAYERS["motor"]
     row = motor.neurons.index("close_timer")
-    u = np.zeros(motor.n)
-    for step in range(1, 101):
+
+    def step(u: np.ndarray, **inputs: float) -> np.ndarray:
         y = min(max(u[row], 0.0), 1.0)
-        u = evaluate(motor, {"close_grasper": 1.0, "close_timer": y, "jaw_off": 0.0}, u)["_u"]
-        if step <= 200:
-            assert u[row] == pytest.approx(step * 0.1 / 20.0, abs=1e-12)
+        return evaluate(motor, {**inputs, "close_timer": y}, u)["_u"]
+
+    u = np.zeros(motor.n)
+    for k in range(1, 41):
+        u = step(u, close_grasper=1.0)
+        assert u[row] == pytest.approx(k * 0.1 / 40.0, abs=1e-12)
+    for k in range(1, 41):
+        u = step(u, close_grasper=1.0, touched=1.0)
+        assert u[row] == pytest.approx(0.1 + k * 0.1 / 20.0, abs=1e-12)
     held = u[row]
-    u = evaluate(motor, {"close_timer": held}, u)["_u"]
-    assert u[row] == pytest.approx(held, abs=1e-15)
-    u = evaluate(motor, {"close_timer": held, "jaw_off": 1.0}, u)["_u"]
-    assert u[row] == pytest.approx(0.75 * held, abs=1e-12)
+    assert step(u)[row] == pytest.approx(held, abs=1e-15)
+    assert step(u, jaw_off=1.0)[row] == pytest.approx(0.75 * held, abs=1e-12)
+    for clear in ("move_to_object", "stall_done"):
+        assert abs(step(u, close_grasper=1.0, touched=1.0, **{clear: 1.0})[row]) < 1e-5
 
 
 def test_jaw_command_closes_steps_back_at_the_touch_then_squeezes_slowly() -> None:
