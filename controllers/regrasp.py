@@ -115,8 +115,8 @@ def regrasp_circuit(
     level = STALL_LEVEL + 0.25 * DT_S / close_time_s
     rb.neuron("stalled", -level + _RAMP / 2, e_hi=_RAMP)
 
-    # grip: two of the three jaws above T_a (the paper's detector asks for all three);
-    # lost: two of the three below T_a / 2 (a two-jaw grip has let go).
+    # The grip detector stays the paper's (every jaw above T_a); lost: two of the three
+    # jaws below T_a / 2 (the grip has let go).
     db = extend(by["detector"], ["lost"], lost)
     for k in (1, 2, 3):
         db.synapse("lost", lost[k - 1], 1.0, _TWO_OF_3["e"])
