@@ -26,7 +26,10 @@ def test_virtual_trial_streams_to_success_and_csv_matches_json(tmp_path: Path) -
             refused = c.post("/trials", json={"rig": "virtual", "realtime": False})
             assert refused.status_code == 422
             assert refused.json()["detail"][0]["field"] == "realtime"
-            body = {"rig": "virtual", "options": {"max_duration_s": 200}}
+            # The hardware path end to end, on a paper object it grips: the paper's 39 mm
+            # cube, at the smallest size the jaws grip, ends pinched between two jaws on
+            # this rig (a known failure, docs/benchmarks.md "Randomised sweeps").
+            body = {"rig": "virtual", "object": "fig8-ii", "options": {"max_duration_s": 200}}
             created = c.post("/trials", json=body)
             assert created.status_code == 201, created.text
             trial_id = created.json()["id"]
