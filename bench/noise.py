@@ -26,6 +26,7 @@ from typing import Any
 
 from bench.noise_report import plot, table
 from bench.training_sweeps import REFERENCE, Episode, run_one
+from sim.noise import SensorNoise
 from sim.sweep import episode_seeds
 
 LEVELS: dict[str, dict[str, float]] = {
@@ -80,7 +81,7 @@ def pending(
             for name in CONTROLLERS:
                 which = trained if name == "grasper-trained" else name
                 if (level, name, seed) not in done:
-                    todo.append((level, name, Episode(which, seed, **LEVELS[level])))
+                    todo.append((level, name, Episode(which, seed, SensorNoise(**LEVELS[level]))))
     return todo
 
 

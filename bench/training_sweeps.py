@@ -17,6 +17,10 @@ import multiprocessing
 from dataclasses import dataclass
 from typing import Any
 
+from sim.noise import SensorNoise
+
+NO_NOISE = SensorNoise()
+
 REFERENCE = "reference"
 _LOADED: dict[str, Any] = {}
 
@@ -25,12 +29,7 @@ _LOADED: dict[str, Any] = {}
 class Episode:
     controller: str
     seed: int
-    position_mm: float = 0.0
-    force_n: float = 0.0
-    dropout: float = 0.0
-    spike: float = 0.0
-    spike_mm: float = 0.0
-    spike_n: float = 0.0
+    noise: SensorNoise = NO_NOISE
 
 
 def _controller(name: str) -> Any:
@@ -51,12 +50,12 @@ def _controller(name: str) -> Any:
 def run_one(ep: Episode) -> dict[str, Any]:
     """One episode as ``{"seed", "success", "reason", "sim_time_s"}``."""
     from sim.episode import run_episode
-    from sim.noise import NoisyRig, SensorNoise
+    from sim.noise import NoisyRig
     from sim.rig import SimRig
     from sim.sweep import random_task
 
     task = random_task(ep.seed)
-    noise = SensorNoise(ep.position_mm, ep.force_n, ep.dropout, ep.spike, ep.spike_mm, ep.spike_n)
+    noise = ep.noise
     controller = _controller(ep.controller)
 
     async def episode() -> tuple[Any, str | None]:
@@ -106,7 +105,7 @@ def run_episodes(episodes: list[Episode], workers: int) -> list[dict[str, Any]]:
 def sweep_episodes(controller: str, n: int, seed: int, **noise: float) -> list[Episode]:
     from sim.sweep import episode_seeds
 
-    return [Episode(controller, s, **noise) for s in episode_seeds(seed, n)]
+    return [Episode(controller, s, SensorNoise(**noise)) for s in episode_seeds(seed, n)]
 
 
 def success_rate(records: list[dict[str, Any]]) -> float:

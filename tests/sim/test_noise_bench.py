@@ -12,6 +12,7 @@ import pytest
 from bench import noise
 from bench.noise_report import table, wilson
 from bench.training_sweeps import Episode
+from sim.noise import SensorNoise
 
 
 def test_wilson_intervals() -> None:
@@ -47,7 +48,7 @@ def test_a_partial_run_resumes_with_only_the_missing_episodes(tmp_path: Path) ->
 
 
 def test_a_reading_the_controller_refuses_is_a_failed_episode() -> None:
-    ep = Episode("reference", seed=3, position_mm=5000.0)
+    ep = Episode("reference", seed=3, noise=SensorNoise(position_mm=5000.0))
     record = noise._run(("huge", "reference", ep))
     assert record["success"] is False and record["level"] == "huge"
     assert record["reason"].startswith("reading refused: positions outside")
