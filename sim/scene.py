@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from devices.calibration import JawCalibration, MuscleCalibration
+from devices.regulator.chamber import JAW_LAG, MUSCLE_LAG
 from sim.bodies import build_task_bodies, load_gantry
 from sim.errors import SimulationDiverged
 from sim.geometry import DEFAULT_GEOMETRY, DEFAULT_PRESSURE_MODEL, GrasperGeometry, JawPressureModel
@@ -46,7 +47,7 @@ from sim.physics_params import (
     ROLLING_FRICTION,
     SOLVER_ITERATIONS,
 )
-from sim.pneumatics import JAW_LAG, MUSCLE_LAG, PressureLag
+from sim.pneumatics import PressureLag
 from sim.pybullet_client import new_client
 from sim.task import TaskSpec
 

@@ -2,8 +2,9 @@
 
 It speaks the binary frames of SPEC section 6: a ready text frame when the host opens the
 port, then one pressure frame after every valid command. Each port's air follows a
-first-order response toward what its valves connect it to (supply, vacuum, atmosphere or
-the set-point); a held port keeps its air. A jaw's reported pressure is the cavity
+lag toward what its valves connect it to (supply, vacuum, atmosphere or the set-point),
+the simulation's own (``devices.regulator.chamber``: a first-order lag with a flow cap); a
+held port keeps its air. A jaw's reported pressure is the cavity
 pressure the world models for its air (``VirtualWorld.jaw_pressures``: the simulation
 compresses the closed cavity); a world that models no cavity gives the air pressure plus
 the rise its contact force causes through the inverse of the force proxy
@@ -26,6 +27,7 @@ import random
 from dataclasses import dataclass, field, replace
 
 from devices.calibration import ForceProxy
+from devices.regulator.chamber import JAW_LAG, MUSCLE_LAG, LagParameters
 from devices.regulator.protocol import (
     JAWS,
     Action,
@@ -44,8 +46,8 @@ from devices.world import VirtualWorld
 class VirtualRegulatorSettings:
     supply_psig: float = 15.0
     vacuum_psig: float = -5.0
-    muscle_tau_s: float = 0.6
-    jaw_tau_s: float = 0.2
+    muscle_lag: LagParameters = MUSCLE_LAG
+    jaw_lag: LagParameters = JAW_LAG
     muscle_tolerance_psig: float = 0.1
     jaw_tolerance_psig: float = 0.05
     noise_psig: float = 0.004
@@ -153,7 +155,7 @@ class VirtualRegulator:
         s = self.settings
         leak = self._faulty_port("leak")
         for port, state in zip(Port, self._ports, strict=True):
-            tau = s.muscle_tau_s if port == Port.MUSCLE else s.jaw_tau_s
+            lag = s.muscle_lag if port == Port.MUSCLE else s.jaw_lag
             tolerance = s.muscle_tolerance_psig if port == Port.MUSCLE else s.jaw_tolerance_psig
             goal: float | None = {
                 Action.INFLATE: s.supply_psig,
@@ -166,7 +168,7 @@ class VirtualRegulator:
                 if port == leak:
                     state.pressure *= math.exp(-dt / s.leak_tau_s)
                 continue
-            state.pressure = goal + (state.pressure - goal) * math.exp(-dt / tau)
+            state.pressure = lag.approach(state.pressure, goal, dt)
             if (
                 state.action == Action.INFLATE_AND_STOP
                 and abs(state.pressure - goal) <= tolerance / 2

@@ -101,7 +101,7 @@ def test_a_sim_sweep_recovers_the_sims_muscle_model(
 def test_a_virtual_rig_sweep_recovers_its_muscle_model(
     server: ServerProcess, client: httpx.Client
 ) -> None:
-    plan = {"rig": "virtual", "settle_s": 1.8, "readings": 2, "noise_mm": 0.2}
+    plan = {"rig": "virtual", "settle_s": 4.0, "readings": 2, "noise_mm": 0.2}
     sweep = client.post(SWEEPS, json=plan).json()
     assert client.post("/trials", json={"rig": "virtual"}).status_code == 409  # one job at a time
     states = _follow(server, sweep["id"], timeout=240)

@@ -6,6 +6,7 @@ protocol and the byte paths are the production ones.
 
 from __future__ import annotations
 
+import math
 from collections.abc import AsyncIterator, Iterator
 
 import pytest
@@ -13,6 +14,7 @@ import pytest
 from devices.marlin.driver import MarlinGantry
 from devices.marlin.settings import MarlinTimeouts
 from devices.marlin.virtual import VirtualMarlinSettings
+from devices.regulator.chamber import LagParameters
 from devices.regulator.driver import PneumaticRegulator
 from devices.regulator.virtual import VirtualRegulatorSettings
 from devices.virtual_hardware import VirtualHardware
@@ -20,7 +22,11 @@ from devices.virtual_hardware import VirtualHardware
 FAST_MARLIN = VirtualMarlinSettings(
     boot_s=0.02, latency_s=0.003, busy_interval_s=0.15, stall_s=1.0, temperature_report_s=0.1
 )
-FAST_REGULATOR = VirtualRegulatorSettings(latency_s=0.002, jaw_tau_s=0.05, muscle_tau_s=0.1)
+FAST_REGULATOR = VirtualRegulatorSettings(
+    latency_s=0.002,
+    jaw_lag=LagParameters(0.05, 0.05, math.inf),
+    muscle_lag=LagParameters(0.1, 0.1, math.inf),
+)
 FAST_TIMEOUTS = MarlinTimeouts(
     ack_s=0.4, keepalive_s=0.5, busy_cap_s=3.0, banner_s=0.5, banner_quiet_s=0.05
 )

@@ -96,7 +96,7 @@ def test_regulator_read_set_prepare_vent(virtual_rig: VirtualRigProcess) -> None
         "jaw2",
         "jaw3",
     }
-    out = grasper("regulator", "--port", port, "set", "muscle", "6", "--wait", "0.3")
+    out = grasper("regulator", "--port", port, "set", "muscle", "6", "--wait", "1.0")
     sent = json.loads(out.stdout)
     assert sent["frame"] == b">!".hex() + "7677" + "80" + b"!<".hex()
     assert sent["reading"]["muscle"] > 1.0 and sent["left"] == "vented"

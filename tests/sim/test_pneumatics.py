@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from sim.pneumatics import MUSCLE_LAG, LagParameters, PressureLag
+from devices.regulator.chamber import MUSCLE_LAG, LagParameters
+from sim.pneumatics import PressureLag
 
 
 def test_rate_limit_then_first_order_approach() -> None:
