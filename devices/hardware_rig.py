@@ -272,8 +272,11 @@ class HardwareRig:
         calibration: the cavity stays at the set-point while a load tester indents it).
 
         Bounded by ``jaw_timeout_s`` (then the jaws are vented and ``PreparationFailed``);
-        the driver refuses a set-point beyond its jaw limit. Returns the settled readings;
-        the leak watchdog judges the jaws against them from now on."""
+        the driver refuses a set-point beyond its jaw limit. Returns the readings once the
+        jaws came within ``jaw_tolerance_psig`` of the set-point sent. The leak watchdog
+        judges them against that set-point from now on, not against those readings: from
+        a higher pressure they are still coming down, and the rest of the approach (as
+        fast as a leak) is the regulator's doing."""
         return await self._guard(lambda: self._regulate_jaws(psig))
 
     async def _regulate_jaws(self, psig: float) -> Vec3:
@@ -286,9 +289,10 @@ class HardwareRig:
         )
         modulate = dict.fromkeys(JAWS, Action.INFLATE_AND_MODULATE)
         sent = await self.regulator.send(modulate, dict.fromkeys(JAWS, psig))
-        self._watchdogs.hold_jaws(held.jaws)
-        for jaw in JAWS:
-            self._watchdogs.set_point(jaw, sent.setpoint(jaw) or 0.0)
+        j1, j2, j3 = (sent.setpoint(jaw) or 0.0 for jaw in JAWS)
+        self._watchdogs.hold_jaws((j1, j2, j3))
+        for jaw, setpoint in zip(JAWS, (j1, j2, j3), strict=True):
+            self._watchdogs.set_point(jaw, setpoint)
         return held.jaws
 
     async def advance(self, dt: float) -> None:

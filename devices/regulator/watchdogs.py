@@ -101,7 +101,7 @@ class PneumaticWatchdogs:
         self._progress.clear()
 
     def hold_jaws(self, held_psig: tuple[float, float, float]) -> None:
-        """The jaws are held at these pressures: a drop below them is a leak."""
+        """The jaws are held (or regulated) at these pressures: a drop below them is a leak."""
         self._held = {jaw: _Held(p) for jaw, p in zip(JAWS, held_psig, strict=True)}
 
     def set_point(self, port: Port, psig: float) -> None:

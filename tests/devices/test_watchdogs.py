@@ -80,3 +80,14 @@ def test_a_released_squeeze_and_a_slow_drift_are_not_leaks() -> None:
         dogs.check(reading(jaws=(p, 1.0, 1.0)), now=0.1 * i)
     for i in range(40):  # 0.05 psi/s below the hold: only the tolerance would catch it
         dogs.check(reading(jaws=(1.0, 1.0, 1.0 - 0.005 * i)), now=1.0 + 0.1 * i)
+
+
+def test_a_jaw_losing_0_11_psi_s_below_its_calibration_set_point_leaks() -> None:
+    """The CI false alarm's rate, as a real leak from the 0.518 psig sent for 0.5 psig."""
+    dogs = PneumaticWatchdogs()  # the production limits: 0.1 psi/s once 0.05 psig below
+    dogs.hold_jaws((0.518, 0.518, 0.518))
+    falls = [0.518 - 0.011 * i for i in range(5)]  # 0.11 psi/s, still within the band
+    for i, p in enumerate(falls):
+        dogs.check(reading(jaws=(0.518, 0.518, p)), now=0.1 * i)
+    with pytest.raises(PneumaticFault, match=r"JAW3 leaks: 0\.463 .* falling 0\.11 psi/s"):
+        dogs.check(reading(jaws=(0.518, 0.518, 0.518 - 0.055)), now=0.5)
