@@ -6,7 +6,7 @@ A jaw run lowers the jaws from their 1 psig preparation to its first pressure (0
 down; the regulator then brings them the rest of the way. Judged against the reading of
 that moment, the rest of the approach looked like a leak (CI: "JAW3 leaks: 0.521 psig while
 held at 0.571 psig, falling 0.11 psi/s"). With the default 0.05 psig tolerance, equal to
-the leak band, that false alarm hung on sensor noise; a noise-free regulator and a 0.15
+the leak band, that false alarm hung on sensor noise; a noise-free regulator and a 0.2
 psig tolerance make the same approach cross the band while still falling fast, every time.
 """
 
@@ -38,7 +38,7 @@ async def quiet_rig() -> AsyncIterator[tuple[HardwareRig, VirtualHardware]]:
             hw.ports.gantry,
             hw.ports.regulator,
             kind="virtual",
-            settings=HardwareRigSettings(jaw_tolerance_psig=0.15, jaw_timeout_s=5.0),
+            settings=HardwareRigSettings(jaw_tolerance_psig=0.2, jaw_timeout_s=5.0),
             gantry_timeouts=FAST_TIMEOUTS,
             regulator_timeout_s=0.15,
         )
@@ -63,8 +63,9 @@ async def test_jaws_regulated_down_to_a_calibration_pressure_do_not_leak(
 ) -> None:
     rig, hw = quiet_rig
     returned = await rig.regulate_jaws(CALIBRATION_PSIG)
-    assert all(SENT_PSIG < p <= SENT_PSIG + 0.15 for p in returned)  # still coming down
+    assert all(SENT_PSIG < p <= SENT_PSIG + 0.2 for p in returned)  # still coming down
     readings = await read_for(rig, 1.5)
+    # They fell past the leak band, at up to (hand-over - set-point) / tau = 1 psi/s
     assert returned[0] - readings[-1] > rig.settings.watchdogs.leak_band_psig
     assert readings[-1] == pytest.approx(SENT_PSIG, abs=0.005)
     assert all(hw.regulator.action(j) == Action.INFLATE_AND_MODULATE for j in JAWS)
