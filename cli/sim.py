@@ -221,6 +221,14 @@ def sim(
         float | None,
         typer.Option("--close-time", help="regrasp: time per grip threshold, s", show_default="10"),
     ] = None,
+    centring_gain: Annotated[
+        float | None,
+        typer.Option(
+            "--centring-gain",
+            help="regrasp: gantry centring, mm per N s of net jaw push, 0..1 (0: off)",
+            show_default="0.5",
+        ),
+    ] = None,
     crush_force: Annotated[
         float | None, typer.Option("--crush-force", help="fragile object: breaks above N")
     ] = None,
@@ -267,6 +275,7 @@ def sim(
         first_grip_n=first_grip,
         grip_step_n=grip_step,
         close_time_s=close_time,
+        centring_gain_mm_n_s=centring_gain,
     )
     harm = _harm(crush_force, yield_force, fragile)
     if fragile and sweep is None and replay_seed is None:

@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from controllers.centring import centring_circuit
 from controllers.encoding import FORCE_SPAN_N, JAW_MAX_MM, Thresholds
 from controllers.errors import ParameterError
 from controllers.grasper_design import DT_S, MOTOR_TAU_S
@@ -49,15 +50,18 @@ DEFAULT_GRIP_STEP_N = 3.0
 DEFAULT_CLOSE_TIME_S = 10.0
 DEFAULT_SQUEEZE_SPEED_MM_S = 0.5
 SQUEEZE_SPEED_RANGE_MM_S = (0.05, 5.0)
+DEFAULT_CENTRING_GAIN = 1.0
+CENTRING_GAIN_RANGE = (0.0, 2.0)
 MODE_PARAMETERS = {
     "force-inhibit": ("inhibit_gain",),
     "force-cap": ("closing_speed_mm_s",),
     "regrasp": ("closing_speed_mm_s", "squeeze_speed_mm_s", "max_attempts", "first_grip_n",
-                "grip_step_n", "close_time_s"),
+                "grip_step_n", "close_time_s", "centring_gain_mm_n_s"),
 }  # fmt: skip
 """The parameters each mode uses (and records), by name."""
 ALL_PARAMETERS = ("inhibit_gain", "closing_speed_mm_s", "squeeze_speed_mm_s", "max_attempts",
-                  "first_grip_n", "grip_step_n", "close_time_s")  # fmt: skip
+                  "first_grip_n", "grip_step_n", "close_time_s",
+                  "centring_gain_mm_n_s")  # fmt: skip
 
 SQUEEZE_SPAN_N = 10.0
 """``F_squeeze`` rises from 0 to 1 over this many newtons of mean force above F_grip."""
@@ -88,6 +92,7 @@ class GraspMode:
     grip_step_n: float = DEFAULT_GRIP_STEP_N
     close_time_s: float = DEFAULT_CLOSE_TIME_S
     squeeze_speed_mm_s: float = DEFAULT_SQUEEZE_SPEED_MM_S
+    centring_gain_mm_n_s: float = DEFAULT_CENTRING_GAIN
 
     def __post_init__(self) -> None:
         if self.name not in GRASP_MODES:
@@ -106,6 +111,9 @@ class GraspMode:
         _check_range("close_time_s", self.close_time_s, CLOSE_TIME_RANGE_S, " s")
         _check_range(
             "squeeze_speed_mm_s", self.squeeze_speed_mm_s, SQUEEZE_SPEED_RANGE_MM_S, " mm/s"
+        )
+        _check_range(
+            "centring_gain_mm_n_s", self.centring_gain_mm_n_s, CENTRING_GAIN_RANGE, " mm/(N s)"
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -127,7 +135,8 @@ class GraspMode:
             return _force_cap(layers, self.closing_speed_mm_s)
         if self.name == "regrasp":
             capped = _force_cap(layers, self.closing_speed_mm_s)
-            return regrasp_circuit(capped, thresholds.grip_n, self.first_grip_n, self.grip_step_n,
+            centred = centring_circuit(capped, self.centring_gain_mm_n_s)
+            return regrasp_circuit(centred, thresholds.grip_n, self.first_grip_n, self.grip_step_n,
                                    self.max_attempts, self.close_time_s,
                                    self.closing_speed_mm_s, self.squeeze_speed_mm_s)  # fmt: skip
         return layers

@@ -12,8 +12,10 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 from controllers.grasp_modes import (
+    CENTRING_GAIN_RANGE,
     CLOSE_TIME_RANGE_S,
     CLOSING_SPEED_RANGE_MM_S,
+    DEFAULT_CENTRING_GAIN,
     DEFAULT_CLOSE_TIME_S,
     DEFAULT_CLOSING_SPEED_MM_S,
     DEFAULT_FIRST_GRIP_N,
@@ -110,6 +112,9 @@ class TrialOptions(Strict):
     )
     close_time_s: float = _mode_parameter(
         DEFAULT_CLOSE_TIME_S, CLOSE_TIME_RANGE_S, "regrasp: phase III time limit, s"
+    )
+    centring_gain_mm_n_s: float = _mode_parameter(
+        DEFAULT_CENTRING_GAIN, CENTRING_GAIN_RANGE, "regrasp: centring, mm per N s (0: off)"
     )
 
 

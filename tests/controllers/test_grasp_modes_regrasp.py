@@ -213,7 +213,8 @@ def test_bad_regrasp_parameters_are_refused(kwargs: dict, message: str) -> None:
 def test_regrasp_records_its_parameters_and_thresholds() -> None:
     assert MODE.to_dict() == {"name": "regrasp", "closing_speed_mm_s": 1.5,
                               "squeeze_speed_mm_s": 0.3, "max_attempts": 4, "first_grip_n": 3.0,
-                              "grip_step_n": 4.0, "close_time_s": 20.0}  # fmt: skip
+                              "grip_step_n": 4.0, "close_time_s": 20.0,
+                              "centring_gain_mm_n_s": 1.0}  # fmt: skip
     assert MODE.grip_thresholds_n(15.0) == [3.0, 7.0, 11.0, 15.0]
     assert GraspMode().grip_thresholds_n(15.0) == [15.0]
 

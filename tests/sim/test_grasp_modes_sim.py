@@ -25,7 +25,9 @@ ROOT = Path(__file__).resolve().parents[2]
 FRAGILE_SEED = 1878776328
 """A 565 g sphere, crush force 19.4 N, of ``--sweep --fragile --seed 0``."""
 RETRIED_SEED = 336614359
-"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)."""
+"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)
+without centring (with it the first attempt holds it: tests/controllers/
+test_grasp_modes_centring_sim.py)."""
 RETRIES = retry_names(GraspMode("regrasp").max_attempts)
 
 
@@ -79,7 +81,7 @@ async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
 
 async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> None:
     task = random_task(RETRIED_SEED)
-    result = await _run(task, GraspMode("regrasp"))
+    result = await _run(task, GraspMode("regrasp", centring_gain_mm_n_s=0.0))
     assert result.success, result.reason
     assert result.attempts >= 2
     phases = [p.phase for p in result.phases]
