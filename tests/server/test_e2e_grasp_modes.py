@@ -52,6 +52,7 @@ def test_regrasp_is_recorded_with_its_parameters_and_counts_attempts(
         assert trial["config"]["grasp_mode"] == {
             "name": "regrasp", "closing_speed_mm_s": 2.0, "squeeze_speed_mm_s": 0.5,
             "max_attempts": 2, "first_grip_n": 3.0, "grip_step_n": 3.0, "close_time_s": 10.0,
+            "centring_gain_mm_n_s": 1.0,
         }  # fmt: skip
         summary = c.get(f"/trials/{trial['id']}").json()["summary"]
         assert summary["attempts"] in (1, 2) and summary["crushed"] is False
@@ -64,6 +65,7 @@ BAD = [
     ({"options": {"max_attempts": 7}}, "options.max_attempts", "6"),
     ({"options": {"max_attempts": 2.5}}, "options.max_attempts", "integer"),
     ({"options": {"first_grip_n": 0.5}}, "options.first_grip_n", "1"),
+    ({"options": {"centring_gain_mm_n_s": 3}}, "options.centring_gain_mm_n_s", "2"),
     ({"object": {**FRAGILE_CUBE, "crush_force_n": -1}}, "object.crush_force_n", "0"),
     ({"object": {**FRAGILE_CUBE, "yield_force_n": "soft"}}, "object.yield_force_n", "number"),
 ]
