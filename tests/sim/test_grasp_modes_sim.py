@@ -169,7 +169,8 @@ def test_compare_modes_runs_every_mode_on_the_same_tasks_and_plots(tmp_path: Pat
 
 
 def test_a_regrasp_sweep_reports_the_grasp_attempts() -> None:
-    result = run_sweep(2, seed=0, workers=1, grasp_mode=GraspMode("regrasp"))
+    mode = GraspMode("regrasp", centring_gain_mm_n_s=0.0)  # RETRIED_SEED needs a retry
+    result = run_sweep(2, seed=0, workers=1, grasp_mode=mode)
     assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, RETRIED_SEED]
     attempts = [e["grasp_attempts"] for e in result.episodes]
     assert attempts[0] >= 1 and attempts[1] >= 2
