@@ -25,7 +25,9 @@ ROOT = Path(__file__).resolve().parents[2]
 FRAGILE_SEED = 1878776328
 """A 565 g sphere, crush force 19.4 N, of ``--sweep --fragile --seed 0``."""
 RETRIED_SEED = 336614359
-"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)."""
+"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)
+without centring (with it the first attempt holds it: tests/controllers/
+test_grasp_modes_centring_sim.py)."""
 RETRIES = retry_names(GraspMode("regrasp").max_attempts)
 
 
@@ -79,7 +81,7 @@ async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
 
 async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> None:
     task = random_task(RETRIED_SEED)
-    result = await _run(task, GraspMode("regrasp"))
+    result = await _run(task, GraspMode("regrasp", centring_gain_mm_n_s=0.0))
     assert result.success, result.reason
     assert result.attempts >= 2
     phases = [p.phase for p in result.phases]
@@ -167,7 +169,8 @@ def test_compare_modes_runs_every_mode_on_the_same_tasks_and_plots(tmp_path: Pat
 
 
 def test_a_regrasp_sweep_reports_the_grasp_attempts() -> None:
-    result = run_sweep(2, seed=0, workers=1, grasp_mode=GraspMode("regrasp"))
+    mode = GraspMode("regrasp", centring_gain_mm_n_s=0.0)  # RETRIED_SEED needs a retry
+    result = run_sweep(2, seed=0, workers=1, grasp_mode=mode)
     assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, RETRIED_SEED]
     attempts = [e["grasp_attempts"] for e in result.episodes]
     assert attempts[0] >= 1 and attempts[1] >= 2
