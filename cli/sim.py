@@ -209,12 +209,12 @@ def sim(
     ] = None,
     first_grip: Annotated[
         float | None,
-        typer.Option("--first-grip", help="regrasp: first grip threshold, N", show_default="2.5"),
+        typer.Option("--first-grip", help="regrasp: first grip threshold, N", show_default="3"),
     ] = None,
     grip_step: Annotated[
         float | None,
         typer.Option(
-            "--grip-step", help="regrasp: threshold rise per attempt, N", show_default="2.5"
+            "--grip-step", help="regrasp: threshold rise per attempt, N", show_default="3"
         ),
     ] = None,
     close_time: Annotated[
@@ -225,8 +225,8 @@ def sim(
         float | None,
         typer.Option(
             "--centring-gain",
-            help="regrasp: gantry centring, mm per N s of net jaw push, 0..1 (0: off)",
-            show_default="0.5",
+            help="regrasp: gantry centring, mm per N s of net jaw push, 0..2 (0: off)",
+            show_default="1",
         ),
     ] = None,
     crush_force: Annotated[
