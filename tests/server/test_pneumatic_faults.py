@@ -57,7 +57,9 @@ def fault_ends_the_trial(
         logged = c.get(f"/trials/{trial['id']}/steps", params={"limit": 5000}).json()["steps"]
         export = c.get(f"/trials/{trial['id']}/steps.csv")
     rows = list(csv.DictReader(io.StringIO(export.text)))
-    assert len(rows) == len(logged) == ended["summary"]["steps"] > after_steps
+    # A fault felt by the very next read (a silent regulator) ends the trial with exactly
+    # the steps logged before it was armed; none of them may be missing from the export.
+    assert len(rows) == len(logged) == ended["summary"]["steps"] >= after_steps
     assert ended["status"] == "failed", ended
     assert not rig["connected"]
     fault_events = [e for e in rig["recent_events"] if e["kind"] == "fault"]
