@@ -209,13 +209,15 @@ def regrasp_targets(
     done = sum(_flag(cols[r] > 0.5) for r in retries)
     grip = first_n + step_n * done
     last = cols[retries[-1]] > 0.5
+    closing = cols["close_grasper"] > 0.5
     on = {name: cols[name] > 0.5 for name in cols}
     out: Columns = {}
     for k in (1, 2, 3):
         force = cols[f"F{k}"]
         out[f"F{k}_grip"] = _flag(force > grip)
-        over = np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0)
-        out[f"F{k}_over"] = np.where(last, 0.0, over)
+        over = np.where(last, 0.0, np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0))
+        out[f"F{k}_over"] = np.where(closing, over, 0.0)
+        out[f"F{k}_hold"] = np.where(closing, 0.0, over)
         out[f"F{k}_lost"] = _flag(force < grip / 2)
     out["lost"] = _flag(np.asarray(sum(out[f"F{k}_lost"] for k in (1, 2, 3)) >= 2))
     out.update(regrasp_inter_targets(cols))

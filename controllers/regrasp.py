@@ -35,8 +35,15 @@ CAP_MARGIN_N = 1.5
 """Attempt a caps every jaw at C_a = T_a + this (all but the last attempt)."""
 CAP_RAMP_N = 2.0
 """``F{k}_over`` rises from 0 to 1 over this many newtons above the cap."""
+CAP_GATE_K = 5.0
+"""Gate of the caps: close_grasper subtracts 5 (150 N) from ``F{k}_hold`` while it is on
+and from ``F{k}_over`` while it is off, so the closing caps act in III, the hold caps after."""
 CAP_SPEED_MM_S = 3.0
-"""How fast a jaw fully over its cap (CAP_RAMP_N above it) opens the jaw command."""
+"""How fast a jaw fully over its cap (CAP_RAMP_N above it) opens the jaw command in III."""
+HOLD_SPEED_MM_S = 1.0
+"""The same once the command is held (IV on): the muscle still catches up with the held
+command for about 2 s, so the fast closing cap would open it 1 mm for a 0.2 N excess and
+leave the grip at T_a, which lifts the object but drops it at phase V's first jolt."""
 STALL_LEVEL = 0.96
 """``stalled`` fires once ``close_timer`` (1 = close_time_s in phase III) passes this (plus
 half a timer step)."""
@@ -88,8 +95,10 @@ def regrasp_circuit(
     by = {layer.name: layer for layer in layers}
     retries = retry_names(max_attempts)
     overs = ["F1_over", "F2_over", "F3_over"]
+    holds = ["F1_hold", "F2_hold", "F3_hold"]
     lost = ["F1_lost", "F2_lost", "F3_lost"]
-    rb = extend(by["receptor"], [*lost, *overs, "stalled"], [*retries, "close_timer"])
+    # The receptor layer reads close_grasper already (centring's gate, added before).
+    rb = extend(by["receptor"], [*lost, *overs, *holds, "stalled"], [*retries, "close_timer"])
     grip_w = GRIP_RAMP_N / FORCE_SPAN_N
     for k in (1, 2, 3):
         grip, force = f"F{k}_grip", f"F{k}"
@@ -98,16 +107,20 @@ def regrasp_circuit(
         rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
         rb.current(lost[k - 1], force, -1.0)
         rb.neuron(lost[k - 1], 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
-        over = f"F{k}_over"
-        rb.current(over, force, 1.0)
-        rb.neuron(
-            over, -(first_grip_n + CAP_MARGIN_N) / FORCE_SPAN_N, e_hi=CAP_RAMP_N / FORCE_SPAN_N
-        )
+        # over = clip((F_k + K c - K - C_a) / 2 N), hold = clip((F_k - K c - C_a) / 2 N) with
+        # c = close_grasper (previous step): the closing cap in III, the hold cap after it.
+        for cap, gate in ((overs[k - 1], 1.0), (holds[k - 1], -1.0)):
+            rb.current(cap, force, 1.0)
+            rb.current(cap, "close_grasper", gate * CAP_GATE_K)
+            cap_level = (first_grip_n + CAP_MARGIN_N) / FORCE_SPAN_N + max(gate, 0.0) * CAP_GATE_K
+            rb.neuron(cap, -cap_level, e_hi=CAP_RAMP_N / FORCE_SPAN_N)
         for retry in retries:
             rb.current(grip, retry, -gain * grip_step_n / FORCE_SPAN_N)
             rb.current(lost[k - 1], retry, 0.5 * grip_step_n / FORCE_SPAN_N)
-            rb.current(over, retry, -grip_step_n / FORCE_SPAN_N)
-        rb.current(over, retries[-1], -_OFF)
+            for cap in (overs[k - 1], holds[k - 1]):
+                rb.current(cap, retry, -grip_step_n / FORCE_SPAN_N)
+        for cap in (overs[k - 1], holds[k - 1]):
+            rb.current(cap, retries[-1], -_OFF)
     rb.current("stalled", "close_timer", 1.0)
     # A quarter timer step above STALL_LEVEL: the timer (k half steps of dt / close_time
     # from 0) never stops inside the ramp, so stalled is 0 or 1 and stall_done never half
@@ -165,7 +178,8 @@ def regrasp_circuit(
         cb.neuron(retry, design["b"])
 
     mb = extend(by["motor"], ["close_timer"], ["Jaw_rush", "touch_edge", "close_grasper",
-                "touched", "move_to_object", "stall_done", "close_timer", *overs])  # fmt: skip
+                "touched", "move_to_object", "stall_done", "close_timer", *overs,
+                *holds])  # fmt: skip
     lag = _JAW_TAU_S + DT_S
     # Jaw_track (force-cap) ramps at the squeeze speed; Jaw_rush adds the rest of the
     # closing speed until the first touch, which steps the command back by the lead.
@@ -176,6 +190,8 @@ def regrasp_circuit(
     mb.current("Jaw_c", "touch_edge", -pull_back / JAW_MAX_MM * lag / DT_S)
     for over in overs:
         mb.current("Jaw_c", over, -CAP_SPEED_MM_S / JAW_MAX_MM * lag)
+    for hold in holds:
+        mb.current("Jaw_c", hold, -HOLD_SPEED_MM_S / JAW_MAX_MM * lag)
     # close_timer: a sample-and-hold like Jaw_c counting phase III time, at half speed until
     # the first touch and full speed after it (1 at close_time_s plus half the time to the
     # touch); jaw_off lets it leak and move_to_object clears it within a step.

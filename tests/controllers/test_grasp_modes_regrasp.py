@@ -3,6 +3,7 @@
 Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
 T_a = first + (a - 1) step on every jaw, counts the grip lost when two jaws fall below
 T_a / 2 and opens the command while a jaw is above T_a + 1.5 N (but in the last attempt);
+the cap opens the command fast in III and slowly once it is held (IV on);
 phase III closes at the closing speed until the first touch, steps back by the lead, then
 squeezes slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and
 latches one more retry; phase III beyond its time limit latches one more retry and
@@ -70,13 +71,31 @@ def test_timer_receptor() -> None:
             assert rec["stalled"] == 0.0
 
 
-def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt() -> None:
+@pytest.mark.parametrize("closing", [0.0, 1.0])
+def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt(
+    closing: float,
+) -> None:
+    """F_k_over while close_grasper was on (III), F_k_hold once it is off (the held grip)."""
+    acting, silent = ("F1_over", "F1_hold") if closing else ("F1_hold", "F1_over")
     for count in (0, 1, 2, 3):
         cap = 3.0 + 4.0 * count + CAP_MARGIN_N
         for f in np.linspace(0.0, 25.0, 501):
-            rec = evaluate(LAYERS["receptor"], encoded_forces((f, 0.0, 0.0)) | _retries(count))
+            inputs = encoded_forces((f, 0.0, 0.0)) | _retries(count)
+            rec = evaluate(LAYERS["receptor"], inputs | {"close_grasper": closing})
             expected = 0.0 if count == 3 else float(np.clip((f - cap) / 2.0, 0.0, 1.0))
-            assert rec["F1_over"] == pytest.approx(expected, abs=1e-9), (count, f)
+            assert rec[acting] == pytest.approx(expected, abs=1e-9), (count, f)
+            assert rec[silent] == 0.0, (count, f)
+
+
+def test_caps_open_the_command_fast_while_closing_and_slowly_once_held() -> None:
+    """A jaw fully over its cap opens Jaw_c at 3 mm/s in III and at 1 mm/s from IV on."""
+    motor = LAYERS["motor"]
+    row = motor.neurons.index("Jaw_c")
+    for cap, speed in (("F2_over", 3.0), ("F2_hold", 1.0)):
+        u = np.zeros(motor.n)
+        u[row] = 0.8
+        out = evaluate(motor, {cap: 1.0, "Jaw_c": 0.8}, u)["_u"]
+        assert (out[row] - 0.8) * 19.0 == pytest.approx(-0.1 * speed, abs=1e-12), cap
 
 
 def test_touch_latch_and_its_first_step() -> None:

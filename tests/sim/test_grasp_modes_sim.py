@@ -28,6 +28,9 @@ RETRIED_SEED = 336614359
 """A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)
 without centring (with it the first attempt holds it: tests/controllers/
 test_grasp_modes_centring_sim.py)."""
+HEAVY_SEED = 1039430863
+"""A 931 g sphere (friction 0.98) of ``--sweep --seed 0``: m g / (3 mu) = 3.1 N, about the
+first attempt's 3 N threshold, so its light first grip lifts it only just."""
 RETRIES = retry_names(GraspMode("regrasp").max_attempts)
 
 
@@ -87,6 +90,19 @@ async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> No
     phases = [p.phase for p in result.phases]
     # A slip starts again from phase I; a stall squeezes on at the next threshold.
     assert 1 <= phases.count(1) <= result.attempts
+
+
+async def test_regrasp_carries_the_heavy_sphere_its_first_grip_lifts() -> None:
+    """The hold cap keeps the held grip between T_a and its cap through phase V's jolt (the
+    closing cap, acting after the hand-over too, pulled it back to 3.1 N and dropped it)."""
+    result = await _run(random_task(HEAVY_SEED), GraspMode("regrasp"))
+    assert result.success, result.reason
+    assert result.attempts == 1
+    held = [s.jaw_forces for s in result.steps if s.phase in (4, 5, 6)]
+    assert min(min(f) for f in held[5:]) > 3.3
+    assert max(max(f) for f in held) < 5.5
+    carried = [s.jaw_forces for s in result.steps if s.phase == 5]
+    assert min(min(f) for f in carried) > 3.5
 
 
 async def test_force_cap_holds_the_jaw_command_from_the_hand_over_to_release() -> None:
