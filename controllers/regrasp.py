@@ -40,10 +40,11 @@ CAP_GATE_K = 5.0
 and from ``F{k}_over`` while it is off, so the closing caps act in III, the hold caps after."""
 CAP_SPEED_MM_S = 3.0
 """How fast a jaw fully over its cap (CAP_RAMP_N above it) opens the jaw command in III."""
-HOLD_SPEED_MM_S = 1.0
+HOLD_SPEED_MM_S = 0.5
 """The same once the command is held (IV on): the muscle still catches up with the held
 command for about 2 s, so the fast closing cap would open it 1 mm for a 0.2 N excess and
-leave the grip at T_a, which lifts the object but drops it at phase V's first jolt."""
+leave the grip at T_a, which lifts the object but drops it at phase V's first jolt; at
+1 mm/s the jaw that presses most still opened an uneven grip until the weakest came off."""
 STALL_LEVEL = 0.96
 """``stalled`` fires once ``close_timer`` (1 = close_time_s in phase III) passes this (plus
 half a timer step)."""

@@ -88,10 +88,10 @@ def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt(
 
 
 def test_caps_open_the_command_fast_while_closing_and_slowly_once_held() -> None:
-    """A jaw fully over its cap opens Jaw_c at 3 mm/s in III and at 1 mm/s from IV on."""
+    """A jaw fully over its cap opens Jaw_c at 3 mm/s in III and at 0.5 mm/s from IV on."""
     motor = LAYERS["motor"]
     row = motor.neurons.index("Jaw_c")
-    for cap, speed in (("F2_over", 3.0), ("F2_hold", 1.0)):
+    for cap, speed in (("F2_over", 3.0), ("F2_hold", 0.5)):
         u = np.zeros(motor.n)
         u[row] = 0.8
         out = evaluate(motor, {cap: 1.0, "Jaw_c": 0.8}, u)["_u"]
