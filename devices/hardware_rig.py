@@ -7,12 +7,19 @@ controller's metres through ``GantryFrame``; jaw pressures to forces through one
 (the paper's proxy uses 1 psig; the measured hold is closer to each jaw's truth); the
 muscle's pressure to its radial contraction through the calibration's inverse.
 
-``send`` clips to the workspace and to what the gantry can travel in
-``move_fraction`` of a control period at its axis speed limits, so that the next
-``read`` (M400 + M114, as on the authors' rig) does not wait on motion. ``read`` and
-``send`` each finish within the control period plus ``step_margin_s`` or fail with
-``DeviceTimeout`` naming the device that did not answer. Every reading passes the
-pneumatic watchdogs (over-pressure, leak, stuck valve: ``devices.regulator.watchdogs``).
+``read`` takes the carriage's position from M114's stepper counts
+(``MarlinGantry.carriage_position``: no M400, so it never waits on motion), so each step's
+move may take the whole control period and moves queue in Marlin's planner. ``send``
+clips to the workspace and then, per axis, to within one period's travel at the axis
+speed limit of the position the last ``read`` measured (not of the last target): however
+far the controller asks, the carriage is never commanded further than one period ahead of
+where it was seen, and on a path that does not turn back no axis has more than one
+period of travel queued (a quick stop, M410, drops whatever is queued). ``connect`` reads
+the settled position (M400, homing) and refuses a gantry whose counts it cannot use
+(``ProtocolError``). ``read`` and ``send`` each finish within the control period plus
+``step_margin_s`` or fail with ``DeviceTimeout`` naming the device that did not answer.
+Every reading passes the pneumatic watchdogs (over-pressure, leak, stuck valve:
+``devices.regulator.watchdogs``).
 
 On any failure (a refusal because the rig was stopped, ``StopLatched``, is none) the
 rig makes itself safe (gantry quick-stopped, muscle and any faulty
@@ -61,9 +68,10 @@ class HardwareRigSettings:
     workspace: Workspace = DEFAULT_WORKSPACE
     max_speed_m_s: Vec3 = (0.3, 0.3, 0.005)
     control_period_s: float = 0.1
-    move_fraction: float = 0.5
-    """Share of a period a step's move may take: it must end before the next read
-    (read ~25 ms + send ~13 ms come first), or M400 would stall the loop."""
+    move_fraction: float = 1.0
+    """Share of a period's travel a step's target may lie from the measured position: a
+    whole period (the read never waits on motion; below 1 the gantry moves slower than
+    its limits)."""
     step_margin_s: float = 1.0
     """A read or a send may take the control period plus this; then ``DeviceTimeout``."""
     stop_timeout_s: float = 1.0
@@ -176,7 +184,8 @@ class HardwareRig:
             )
             self._proxies = [replace(s.force_proxy, baseline_psig=p) for p in held.jaws]
             self._watchdogs.hold_jaws(held.jaws)
-        self._position_m = s.frame.to_m(await self.gantry.settled_position())
+        await self.gantry.settled_position()
+        self._position_m = s.frame.to_m(await self.gantry.carriage_position())
         self.start_clock()
 
     def start_clock(self) -> None:
@@ -194,7 +203,7 @@ class HardwareRig:
         self._check_usable()
         position_mm, pressures = await both_within(
             (
-                (f"the gantry on {self.gantry.port}", self.gantry.settled_position()),
+                (f"the gantry on {self.gantry.port}", self.gantry.carriage_position()),
                 (f"the regulator on {self.regulator.port}", self.regulator.read()),
             ),
             self._step_limit_s,
@@ -257,7 +266,8 @@ class HardwareRig:
         return self.settings.calibration.contraction_for(actual), actual
 
     def _reachable(self, target: Vec3) -> Vec3:
-        """Clip a target to what the axis speed limits cover in one step's move budget."""
+        """Clip a target, per axis, to what the speed limit covers in ``move_fraction`` of a
+        period from the position the last read measured (the invariant above)."""
         if self._position_m is None:
             return target
         budget = self.settings.control_period_s * self.settings.move_fraction

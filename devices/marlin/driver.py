@@ -13,17 +13,28 @@ Limits, deadlines and result types live in ``devices.marlin.settings``. Each com
 deadline comes from what it should take: the motion planned ahead of it (every move adds
 its length / feedrate) or, for G28, the full travel at homing speed.
 
+Two reads of the position: ``settled_position`` waits for the planner to empty (M400)
+and reads M114's position, which is then the carriage's; ``carriage_position`` does not
+wait: it converts M114's stepper counts (kept by the stepper interrupt, so they are where
+the carriage is during a move, where M114's ``X: Y: Z:`` are the target it is heading for)
+with the steps per mm the firmware's M503 report gave at connect. Every settled read
+(homing's too) checks the counts against the position: a firmware whose counts disagree
+(a home offset, a G92 shift, a misreported M92) or that reported no steps per mm makes
+``carriage_position`` raise ``ProtocolError`` with the reason until the next connect or
+home; the settled reads keep working.
+
 ``latch_stop`` (called by ``quick_stop`` and ``emergency_stop``) refuses every later command
-that could move the carriage until ``connect``: queries (M114, M400, M105, M115) still go
-out, so the position can be read after a stop.
+that could move the carriage until ``connect``: queries (M114, M400, M105, M115, M503) still
+go out, so the position can be read after a stop.
 
 After ``start`` mid-session the next operation raises ``BoardReset`` (the trial is aborted)
-and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``). A board that
-printed ``start`` (mid-session, or on open: the DTR reset) believes it is at 0, 0, 0
-wherever the carriage is: every move (G0/G1) is refused with ``NotHomed`` until ``home``
-(G28) completes; ``position_lost`` says why. A board that answers without a banner did not
-reset and keeps what it knew. After ``Error:Printer halted`` every operation raises
-``DeviceHalted`` until the port is reopened (which resets the board).
+and the one after re-runs the handshake (``M110 N0``, ``M115``, ``G90``, ``M114``,
+``M503``). A board that printed ``start`` (mid-session, or on open: the DTR reset)
+believes it is at 0, 0, 0 wherever the carriage is: every move (G0/G1) is refused with
+``NotHomed`` until ``home`` (G28) completes; ``position_lost`` says why. A board that
+answers without a banner did not reset and keeps what it knew. After ``Error:Printer
+halted`` every operation raises ``DeviceHalted`` until the port is reopened (which resets
+the board).
 """
 
 from __future__ import annotations
@@ -45,13 +56,21 @@ from devices.errors import (
     SafetyLimitExceeded,
     StopLatched,
 )
+from devices.marlin.counts import (
+    Counts,
+    counts_mm,
+    disagreement,
+    parse_counts,
+    parse_steps_per_mm,
+    steps_fault,
+)
 from devices.marlin.host import MarlinHost, Outcome, Reply
 from devices.marlin.lines import LineDecoder, parse_capabilities, parse_position
 from devices.marlin.settings import Capabilities, GantryLimits, MarlinTimeouts, SentMove
 from devices.serial.stream import SerialStream, shut_down
 
 Vec3 = tuple[float, float, float]
-QUERIES = ("M114", "M400", "M105", "M115")
+QUERIES = ("M114", "M400", "M105", "M115", "M503")
 """What a latched (stopped) gantry still accepts: they read, they never move."""
 MOTION = ("G0", "G1", "G28")
 LATCHED_ALLOWED = (*QUERIES, "M410", "M112")
@@ -110,6 +129,10 @@ class MarlinGantry:
         """Why moves are refused until G28 (the board reset), or None."""
         self.target_mm: Vec3 | None = None
         """Last commanded target (from M114 or the last move), Marlin mm."""
+        self.steps_per_mm: Vec3 | None = None
+        """X, Y, Z steps per mm from the firmware's M503 report at connect."""
+        self._counts_fault: str | None = None
+        """Why the stepper counts cannot be read as the carriage's position, or None."""
 
     @property
     def connected(self) -> bool:
@@ -168,7 +191,9 @@ class MarlinGantry:
         self._motion_end = self._clock()
         self.homed = True
         self.position_lost = None
-        self.target_mm = await self._query_position()
+        if self.steps_per_mm is not None:
+            self._counts_fault = None  # judged again on the homed carriage
+        self.target_mm = await self._settled_read()
         return "G28"
 
     async def move(self, x: float, y: float, z: float, feed_mm_s: float | None = None) -> SentMove:
@@ -211,16 +236,40 @@ class MarlinGantry:
         return fastest if requested_mm_s is None else min(requested_mm_s, fastest)
 
     async def settled_position(self) -> Vec3:
-        """Wait for the planner to empty (M400), then read the position (M114)."""
+        """Wait for the planner to empty (M400), then read the position (M114), checking
+        the stepper counts against it."""
         await self._execute("M400")
         self._motion_end = self._clock()
-        self.target_mm = await self._query_position()
+        self.target_mm = await self._settled_read()
         return self.target_mm
 
     async def position(self) -> Vec3:
         """The last commanded target as the firmware reports it (M114, no waiting)."""
-        self.target_mm = await self._query_position()
+        self.target_mm, _ = await self._query_position(counts=False)
         return self.target_mm
+
+    async def carriage_position(self) -> Vec3:
+        """Where the carriage is now, moving or not (M114's stepper counts, no M400), in mm;
+        ``ProtocolError`` if the counts cannot be trusted."""
+        self.target_mm, counts = await self._query_position(counts=self._counts_fault is None)
+        steps = self.steps_per_mm
+        if self._counts_fault is not None or counts is None or steps is None:
+            raise ProtocolError(
+                f"the gantry on {self.port} cannot report its carriage during motion:"
+                f" {self._counts_fault or 'its M114 replies carry no stepper counts'}"
+            )
+        return counts_mm(counts, steps)
+
+    async def _settled_read(self) -> Vec3:
+        """M114 on a carriage at rest: its position; counts that disagree with it (or are
+        missing) stop ``carriage_position`` until the next connect or home."""
+        steps = self.steps_per_mm
+        target, counts = await self._query_position(counts=steps is not None)
+        if steps is not None:
+            missing = "its M114 replies carry no stepper counts"
+            fault = missing if counts is None else disagreement(target, counts, steps)
+            self._counts_fault = self._counts_fault or fault
+        return target
 
     async def quick_stop(self) -> str:
         """M410: abort all planned moves; out of band when the firmware has the emergency parser.
@@ -254,13 +303,19 @@ class MarlinGantry:
         self._needs_handshake = True
         self.homed = False
 
-    async def _query_position(self) -> Vec3:
+    async def _query_position(self, *, counts: bool) -> tuple[Vec3, Counts | None]:
+        """M114's position and stepper counts, re-queried (5 times) while the position or,
+        with ``counts``, the counts are missing (noise split the line); then the position
+        alone."""
+        position: Vec3 | None = None
         for _ in range(5):
             reply = await self._execute("M114")
-            position = parse_position(reply.lines)
-            if position is not None:
-                return position
+            position, found = parse_position(reply.lines), parse_counts(reply.lines)
+            if position is not None and (found is not None or not counts):
+                return position, found
             self._requeries += 1
+        if position is not None:
+            return position, None
         raise ProtocolError(f"M114 replies did not contain a position: {reply.lines}")
 
     async def _execute(self, command: str) -> Reply:
@@ -327,16 +382,24 @@ class MarlinGantry:
                 firmware, flags = parse_capabilities((await self._transact("M115")).lines)
                 await self._transact("G90")
                 position = parse_position((await self._transact("M114")).lines)
+                report = await self._transact("M503")
             except BoardReset:
                 if attempt == 2:
                     raise
                 await self._await_banner(started=True)
                 continue
             self.capabilities = Capabilities(firmware, flags)
+            self._learn_steps(report)
             self.target_mm = position
             self._needs_handshake = False
             self._pending_reset = None
             return
+
+    def _learn_steps(self, report: Reply) -> None:
+        """Steps per mm from the M503 report (its ``M92`` line), or why there are none."""
+        steps = parse_steps_per_mm((*report.lines, *report.echoes))
+        self._counts_fault = steps_fault(steps)
+        self.steps_per_mm = steps if self._counts_fault is None else None
 
     def _deadline_s(self, command: str) -> float:
         """What ``command`` should take (motion planned ahead of it, G28's travel) + margin."""

@@ -4,9 +4,10 @@ One command is in flight at a time. Each is framed with a line number and checks
 kept in a resend buffer. The rules (SPEC section 5, and how Marlin actually behaves):
 
 * ``ok`` completes the command on the wire; any text after it (temperatures, or M114's
-  position in firmwares that put it there) ends the reply's lines. ADVANCED_OK's ``N``
-  field lets a stale ``ok`` (one that acknowledges an earlier line) be recognised and
-  ignored.
+  position in firmwares that put it there) ends the reply's lines; ``echo:`` lines that
+  arrive meanwhile are kept apart (``Reply.echoes``: M503's report is made of them).
+  ADVANCED_OK's ``N`` field lets a stale ``ok`` (one that acknowledges an earlier line) be
+  recognised and ignored.
 * ``Resend: n`` (or ``rs N<n>``) is always followed by an ``ok`` that belongs to the
   error, not to a command; the host acts on that ``ok``: it retransmits line ``n``, or, when
   ``n`` is the line after the one in flight, concludes the firmware already executed it
@@ -63,6 +64,8 @@ class Reply:
     ok: Ok
     retransmissions: int
     errors: tuple[str, ...] = ()
+    echoes: tuple[str, ...] = ()
+    """``echo:`` lines that arrived with the reply (M503's settings report is made of them)."""
 
 
 @dataclass(slots=True)
@@ -86,6 +89,7 @@ class _InFlight:
     timeouts: int = 0
     lines: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
+    echoes: list[str] = field(default_factory=list)
     retransmissions: int = 0
     consecutive: int = 0
     after_ok: int | None = None
@@ -215,6 +219,8 @@ class MarlinHost:
             return Outcome(error=DeviceHalted(f"the gantry firmware halted: {event.message}"))
         if isinstance(event, Chatter):
             self.stats["chatter"] += 1
+            if current is not None and event.line.startswith("echo:") and self._answering(current):
+                current.echoes.append(event.line)
             return Outcome()
         if isinstance(event, Garbled):
             self.stats["garbled_lines"] += 1
@@ -234,13 +240,18 @@ class MarlinHost:
             current.errors.append(event.message)
             return Outcome()
         if isinstance(event, Data):
-            if current.wire == current.line_number and current.after_ok is None:
+            if self._answering(current):
                 current.lines.append(event.line)
                 self._extend(current, now)  # the reply is arriving: its ok follows
             return Outcome()
         if isinstance(event, ResendRequest):
             return self._on_resend(current, event.line_number)
         return self._on_ok(current, event, now)
+
+    @staticmethod
+    def _answering(current: _InFlight) -> bool:
+        """Whether lines arriving now answer the command in flight (not a resent older one)."""
+        return current.wire == current.line_number and current.after_ok is None
 
     def expire(self, now: float) -> Outcome:
         """The deadline passed without an ``ok``: act on a pending request or retransmit."""
@@ -353,5 +364,6 @@ class MarlinHost:
             ok,
             current.retransmissions,
             tuple(current.errors),
+            tuple(current.echoes),
         )
         return Outcome(reply=reply)

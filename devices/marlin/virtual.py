@@ -5,8 +5,10 @@ prints ``start`` and a banner; numbered lines with checksums are checked on rece
 (``Error:...`` + ``Resend: n`` + ``ok``, and the rest of the receive buffer is flushed);
 ``G1`` answers ``ok`` once planned, ``M400``/``G28`` once motion is over, with
 ``echo:busy: processing`` every ``busy_interval_s``; ``M114`` reports the commanded target
-and the stepper counts; the emergency parser acts on ``M112``/``M410`` on receipt and the
-queued copy answers a no-op ``ok``; ``M112`` halts the board until the next reset.
+and the stepper counts (where the carriage is now, as the stepper interrupt counts it);
+``M503`` the settings (steps per mm among them); the emergency parser acts on
+``M112``/``M410`` on receipt and the queued copy answers a no-op ``ok``; ``M112`` halts the
+board until the next reset.
 
 It speaks one of the ``DIALECTS`` of ``virtual_settings`` (where M114's position goes,
 the Count form, the resend request's form, text after ``ok``, idle ``wait`` lines, line
@@ -36,7 +38,12 @@ from dataclasses import dataclass, field
 
 from devices.marlin.lines import checksum, format_position
 from devices.marlin.planner import Planner
-from devices.marlin.virtual_settings import VirtualMarlinSettings, banner_lines, capability_lines
+from devices.marlin.virtual_settings import (
+    VirtualMarlinSettings,
+    banner_lines,
+    capability_lines,
+    settings_lines,
+)
 from devices.serial.pty import FaultSwitches, PtyEndpoint
 from devices.world import VirtualWorld
 
@@ -275,6 +282,8 @@ class VirtualMarlin:
                 run.lines.append(position)
         elif word == "M115" and self.settings.firmware_name:
             run.lines.extend(capability_lines(self.settings))
+        elif word == "M503" and self.settings.report_settings:
+            run.lines.extend(settings_lines(self.settings))
         elif word == "M105":
             run.lines.append("T:25.00 /0.00 B:24.90 /0.00 @:0 B@:0")
         elif word in ("G90", "G91"):
@@ -391,8 +400,13 @@ class VirtualMarlin:
         self._emit([" T:25.00 /0.00 B:24.90 /0.00 @:0 B@:0", "//action:notification idle"])
 
     def _counts(self, now: float) -> tuple[int, int, int]:
+        """The stepper counts now (native: the logical position less the workspace offset)."""
         logical = self._logical(self._planner.position(now))
-        x, y, z = (round(p * s) for p, s in zip(logical, self.settings.steps_per_mm, strict=True))
+        s = self.settings
+        x, y, z = (
+            round((p - o) * k)
+            for p, o, k in zip(logical, s.workspace_offset_mm, s.steps_per_mm, strict=True)
+        )
         return (x, y, z)
 
 

@@ -26,13 +26,29 @@ class Dialect:
     idle_wait_s: float = 0.0
     """``wait`` lines every so often while idle (0: never)."""
     newline: str = "\n"
+    steps_form: str = "echo: M92 X{x:.2f} Y{y:.2f} Z{z:.2f} E93.00"
+    """The steps-per-mm line of the settings report (M503, and the boot banner)."""
 
 
 DIALECTS = {
     "marlin2": Dialect(),
-    "ok_position": Dialect(position_on_ok=True, count_form="Count: A:{x} B:{y} C:{z}"),
-    "terse": Dialect(resend_form="Resend:{n}", ok_suffix=" T:25.00 /0.00", newline="\r\n"),
-    "rs": Dialect(resend_form="rs N{n}", count_form="Count X:{x} Y:{y} Z:{z}", idle_wait_s=0.3),
+    "ok_position": Dialect(
+        position_on_ok=True,
+        count_form="Count: A:{x} B:{y} C:{z}",
+        steps_form="echo:  M92 X{x:.2f} Y{y:.2f} Z{z:.2f} E93.00",  # Marlin 1.x
+    ),
+    "terse": Dialect(
+        resend_form="Resend:{n}",
+        ok_suffix=" T:25.00 /0.00",
+        newline="\r\n",
+        steps_form="echo:M92 X{x:.3f} Y{y:.3f} Z{z:.3f}",
+    ),
+    "rs": Dialect(
+        resend_form="rs N{n}",
+        count_form="Count X:{x} Y:{y} Z:{z}",
+        idle_wait_s=0.3,
+        steps_form="echo:  M92 X{x:g} Y{y:g} Z{z:g} E93",
+    ),
 }
 """The dialects the virtual Marlin can speak (``VirtualMarlinSettings(dialect=...)``)."""
 
@@ -65,6 +81,11 @@ class VirtualMarlinSettings:
     junction_deviation_mm: float = 0.013
     """The planner's limits: Marlin 2.x defaults (``devices.marlin.planner.Kinematics``)."""
     steps_per_mm: Vec3 = (80.0, 80.0, 800.0)
+    report_settings: bool = True
+    """M503 reports the settings (False: a firmware built with DISABLE_M503)."""
+    workspace_offset_mm: Vec3 = (0.0, 0.0, 0.0)
+    """Logical minus native position (Marlin's M206 home offset or a G92 shift): M114's
+    ``X: Y: Z:`` are logical, its stepper counts native, so they disagree by this."""
     planner_blocks: int = 16
     seed: int = 0
     dialect: Dialect = field(default_factory=Dialect)
@@ -90,8 +111,16 @@ def banner_lines(s: VirtualMarlinSettings) -> list[str]:
         "echo: Last Updated: 2022-02-27 | Author: (sns-grasper, virtual CR-10 S5)",
         "echo: Free Memory: 3122  PlannerBufferBytes: 1232",
         "echo:Hardcoded Default Settings Loaded",
+        *settings_lines(s),
+    ]
+
+
+def settings_lines(s: VirtualMarlinSettings) -> list[str]:
+    """The settings report (M503; the banner prints it too), steps per mm in the dialect's form."""
+    x, y, z = s.steps_per_mm
+    return [
         "echo:; Steps per unit:",
-        f"echo: M92 X{s.steps_per_mm[0]:.2f} Y{s.steps_per_mm[1]:.2f} Z{s.steps_per_mm[2]:.2f}",
+        s.dialect.steps_form.format(x=x, y=y, z=z),
         "echo:; Maximum feedrates (units/s):",
         f"echo: M203 X{s.max_feed_mm_s[0]:.2f} Y{s.max_feed_mm_s[1]:.2f} Z{s.max_feed_mm_s[2]:.2f}",
         "echo:; Maximum Acceleration (units/s2):",

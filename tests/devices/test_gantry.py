@@ -32,8 +32,9 @@ async def test_connect_handshake_reads_capabilities(
 ) -> None:
     assert gantry.capabilities.emergency_parser
     assert gantry.capabilities.firmware.startswith("Marlin")
-    assert executed(hardware)[:4] == ["M110 N0", "M115", "G90", "M114"]
-    assert [c.line_number for c in hardware.gantry.executed[:4]] == [0, 1, 2, 3]
+    assert executed(hardware)[:5] == ["M110 N0", "M115", "G90", "M114", "M503"]
+    assert [c.line_number for c in hardware.gantry.executed[:5]] == [0, 1, 2, 3, 4]
+    assert gantry.steps_per_mm == (80.0, 80.0, 800.0)  # from M503's M92 line
     assert gantry.stats["chatter"] > 0  # the banner's echo lines were ignored
 
 
@@ -126,9 +127,9 @@ async def test_board_reset_aborts_then_reconnects_cleanly(
         await gantry.move(3.0, 0.0, 0.0)  # the board believes it is at 0, 0, 0: not sent
     await gantry.home()
     await gantry.move(3.0, 0.0, 0.0)
-    after = [c.command for c in hardware.gantry.executed][-7:]
-    assert after[:6] == ["M110 N0", "M115", "G90", "M114", "G28", "M114"]
-    assert after[6].startswith("G1 X3.000")
+    after = [c.command for c in hardware.gantry.executed][-8:]
+    assert after[:7] == ["M110 N0", "M115", "G90", "M114", "M503", "G28", "M114"]
+    assert after[7].startswith("G1 X3.000")
     assert hardware.gantry.resets == 2
 
 

@@ -86,7 +86,7 @@ async def test_dripped_replies_arrive_whole() -> None:
         await driver.move(5.0, 0.0, 0.0)
         assert await driver.settled_position() == (5.0, 0.0, 0.0)
         assert driver.stats["retransmissions"] == 0
-        handshake_and_home = ["M110 N0", "M115", "G90", "M114", "G28", "M114"]
+        handshake_and_home = ["M110 N0", "M115", "G90", "M114", "M503", "G28", "M114"]
         move = ["G1 X5.000 Y0.000 Z0.000 F18000.0", "M400", "M114"]
         assert executed(hw) == [*handshake_and_home, *move]
         await driver.close()

@@ -66,10 +66,10 @@ async def test_send_clips_to_one_step_of_travel_and_returns_it(
 ) -> None:
     await rig.read()
     sent = await rig.send(Command(0.0, 0.0, -0.3, 30.0))
-    # half a 0.1 s period: 15 mm at 300 mm/s in x and y, 0.25 mm at 5 mm/s in z.
-    assert sent.position == pytest.approx((-0.240, -0.240, -0.50975))
+    # one 0.1 s period: 30 mm at 300 mm/s in x and y, 0.5 mm at 5 mm/s in z.
+    assert sent.position == pytest.approx((-0.225, -0.225, -0.5095))
     assert sent.radial_contraction_mm == 19.0
-    assert executed(hardware, "G1")[-1].startswith("G1 X15.000 Y15.000 Z0.250 F")
+    assert executed(hardware, "G1")[-1].startswith("G1 X30.000 Y30.000 Z0.500 F")
     await asyncio.sleep(0.15)
     obs = await rig.read()
     assert obs.grasper == pytest.approx(sent.position)

@@ -156,6 +156,7 @@ async def test_a_stuck_muscle_valve_is_a_fault(hardware: VirtualHardware) -> Non
     with pytest.raises(PneumaticFault, match=r"MUSCLE valve stuck: -?0.0\d psig against a 8.75"):
         for _ in range(40):
             await step(rig, contraction_mm=15.0)
+            await asyncio.sleep(0.05)  # paced: a read no longer waits on the step's move
     assert 0.5 <= time.monotonic() - t0 < 1.2
     await rig.close()
 

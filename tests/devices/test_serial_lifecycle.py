@@ -21,7 +21,7 @@ from devices.virtual_hardware import VirtualHardware
 from tests.devices.conftest import FAST_MARLIN, FAST_REGULATOR, FAST_TIMEOUTS, executed
 from tests.devices.test_hardware_rig import make_rig
 
-HANDSHAKE = ["M110 N0", "M115", "G90", "M114"]
+HANDSHAKE = ["M110 N0", "M115", "G90", "M114", "M503"]
 MOVES = ("G0", "G1")
 
 
@@ -56,7 +56,7 @@ async def test_a_reset_loses_the_position_and_moves_wait_for_g28(
     assert await gantry.settled_position() == (5.0, 0.0, 0.0)
     assert hardware.gantry.carriage_mm(loop.time()) == pytest.approx((5.0, 0.0, 0.0))
     since = after_last_reset(hardware)
-    assert since[:4] == HANDSHAKE
+    assert since[:5] == HANDSHAKE
     assert since.index("G28") < since.index("G1 X5.000 Y0.000 Z0.000 F18000.0")
 
 
@@ -113,7 +113,7 @@ async def test_a_slow_boot_loses_no_first_line() -> None:
         await driver.close()
     assert 1.5 <= took < 2.5
     assert executed(hw) == HANDSHAKE
-    assert [c.line_number for c in hw.gantry.executed] == [0, 1, 2, 3]
+    assert [c.line_number for c in hw.gantry.executed] == [0, 1, 2, 3, 4]
     assert hw.gantry.rejected == [] and driver.stats["retransmissions"] == 0
 
 
@@ -144,5 +144,5 @@ async def test_a_board_without_banner_is_probed_after_the_wait_and_keeps_its_pos
         assert await driver.settled_position() == (14.0, 3.0, 1.0)
         await driver.close()
     assert FAST_TIMEOUTS.banner_s <= took < FAST_TIMEOUTS.banner_s + 0.5
-    assert executed(hw)[:5] == [*HANDSHAKE, "G1 X14.000 Y3.000 Z1.000 F18000.0"]
+    assert executed(hw)[:6] == [*HANDSHAKE, "G1 X14.000 Y3.000 Z1.000 F18000.0"]
     assert hw.gantry.resets == 0 and hw.gantry.rejected == []
