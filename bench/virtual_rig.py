@@ -2,14 +2,16 @@
 
     .venv/bin/python -m bench.virtual_rig                      # the paper's cube, 3 runs
     .venv/bin/python -m bench.virtual_rig --object fig8-ii --runs 5 --json out.json
+    .venv/bin/python -m bench.virtual_rig --acceleration       # Marlin's ramps (a real board)
 
 Each run is the hardware path end to end in real time (G-code and regulator frames over
 pseudo-terminals to the virtual firmwares, backed by ``sim.SimWorld``), as
 ``tests/devices/test_end_to_end.py`` runs it once. Per run it reports the outcome and the
 two figures that decide a grip of the smallest objects: how far above its final height the
-grasper still was when a jaw first touched (the hardware path descends at 0.25 mm per
-control step), and how far the object had been pushed off the grasper's axis by the end of
-phase III. It also counts the steps that overran their 0.1 s deadline by more than 5 ms:
+grasper still was when a jaw first touched (0 once the descent ended first; the hardware
+path reads the carriage from M114's stepper counts and descends up to 0.5 mm per control
+step), and how far the object had been pushed off the grasper's axis by the end of phase
+III. It also counts the steps that overran their 0.1 s deadline by more than 5 ms:
 the virtual firmwares run in real time, so a loaded machine changes the physics they see.
 """
 
@@ -37,7 +39,7 @@ from sim.virtual_world import SimWorld
 CLOSE_GRASPER = 3
 
 
-async def one_run(object_name: str, max_time_s: float) -> dict[str, Any]:
+async def one_run(object_name: str, max_time_s: float, acceleration: bool) -> dict[str, Any]:
     controller = GrasperController.load()
     task = TaskSpec(object=preset(object_name))
     world = SimWorld(task)
@@ -52,7 +54,7 @@ async def one_run(object_name: str, max_time_s: float) -> dict[str, Any]:
             seen["off_axis_mm"] = math.hypot(carriage[0] - obj[0], carriage[1] - obj[1]) * 1000.0
 
     start = GantryFrame().to_mm(task.start_position)
-    settings = VirtualMarlinSettings(start_mm=start, home_mm=start)
+    settings = VirtualMarlinSettings(start_mm=start, home_mm=start, acceleration=acceleration)
     with VirtualHardware(world, gantry=settings) as hw:
         rig = HardwareRig.from_ports(hw.ports.gantry, hw.ports.regulator, kind="virtual")
         await rig.connect()
@@ -81,17 +83,21 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--max-time", type=float, default=180.0, help="per run, seconds")
     parser.add_argument("--json", type=Path, help="also write the runs to this file")
+    parser.add_argument(
+        "--acceleration", action="store_true", help="the virtual planner ramps as Marlin's does"
+    )
     args = parser.parse_args()
     logging.getLogger("server.pacing").setLevel(logging.ERROR)  # counted per run instead
     runs = []
     for k in range(args.runs):
-        run = asyncio.run(one_run(args.object, args.max_time))
+        run = asyncio.run(one_run(args.object, args.max_time, args.acceleration))
         runs.append(run)
         print(f"run {k + 1}/{args.runs}: {json.dumps(run)}", flush=True)
     wins = sum(r["success"] for r in runs)
     print(f"{args.object}: {wins} of {args.runs} succeeded over the virtual rig")
     if args.json:
-        args.json.write_text(json.dumps({"object": args.object, "runs": runs}, indent=1))
+        record = {"object": args.object, "acceleration": args.acceleration, "runs": runs}
+        args.json.write_text(json.dumps(record, indent=1))
 
 
 if __name__ == "__main__":
