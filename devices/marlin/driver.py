@@ -382,24 +382,30 @@ class MarlinGantry:
                 firmware, flags = parse_capabilities((await self._transact("M115")).lines)
                 await self._transact("G90")
                 position = parse_position((await self._transact("M114")).lines)
-                report = await self._transact("M503")
+                steps = await self._report_steps()
             except BoardReset:
                 if attempt == 2:
                     raise
                 await self._await_banner(started=True)
                 continue
             self.capabilities = Capabilities(firmware, flags)
-            self._learn_steps(report)
+            self._counts_fault = steps_fault(steps)
+            self.steps_per_mm = steps if self._counts_fault is None else None
             self.target_mm = position
             self._needs_handshake = False
             self._pending_reset = None
             return
 
-    def _learn_steps(self, report: Reply) -> None:
-        """Steps per mm from the M503 report (its ``M92`` line), or why there are none."""
-        steps = parse_steps_per_mm((*report.lines, *report.echoes))
-        self._counts_fault = steps_fault(steps)
-        self.steps_per_mm = steps if self._counts_fault is None else None
+    async def _report_steps(self) -> Vec3 | None:
+        """Steps per mm from M503's ``M92`` line, asked 3 times: a reply can be lost when
+        a resend request completes the command first (as M114's is re-queried)."""
+        for _ in range(3):
+            report = await self._transact("M503")
+            steps = parse_steps_per_mm((*report.lines, *report.echoes))
+            if steps is not None:
+                return steps
+            self._requeries += 1
+        return None
 
     def _deadline_s(self, command: str) -> float:
         """What ``command`` should take (motion planned ahead of it, G28's travel) + margin."""
