@@ -1,13 +1,15 @@
 """Benchmark: a 10 Hz control loop over the virtual firmwares, paced by monotonic deadlines.
 
-Every step is ``read`` (M400 + M114 on the gantry, one pressure frame on the regulator, in
-parallel), a command (a smooth path in x, y, z and a closure sweep, like the motor layer's
-lagged outputs), ``send`` (G1 + a muscle set-point) and ``advance``; then the loop sleeps
-to the next deadline. The virtual gantry answers each command after 12 ms (an M400 + M114
-query then takes ~25 ms, as on the authors' rig). The firmwares run in their own process
-(``grasper virtual-rig``), as real boards would; ``--in-process`` serves them from a thread
-of this process instead. The same pacing without any I/O is measured first: it is this
-machine's own timer and scheduling jitter, the floor for the loop's figure.
+Every step is ``read`` (M114 on the gantry, the carriage from its stepper counts, and one
+pressure frame on the regulator, in parallel), a command (a smooth path in x, y, z and a
+closure sweep, like the motor layer's lagged outputs), ``send`` (G1 + a muscle set-point)
+and ``advance``; then the loop sleeps to the next deadline. The virtual gantry answers
+each command after 12 ms; after the loop, 50 settled queries (M400 + M114, what homing and
+bring-up use) are timed against the ~25 ms of the authors' rig. The firmwares run in
+their own process (``grasper virtual-rig``), as real boards would; ``--in-process`` serves
+them from a thread of this process instead. The same pacing without any I/O is measured
+first: it is this machine's own timer and scheduling jitter, the floor for the loop's
+figure.
 
     .venv/bin/python -m bench.control_loop [--duration 120] [--json out.json] [--in-process]
 """
