@@ -110,18 +110,18 @@ def regrasp_circuit(
         rb.neuron(lost[k - 1], 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
         # over = clip((F_k + K c - K - C_a) / 2 N), hold = clip((F_k - K c - C_a) / 2 N) with
         # c = close_grasper (previous step): the closing cap in III, the hold cap after it.
+        # Each cap rises with the attempts' thresholds and is silent in the last attempt.
         for cap, gate in ((overs[k - 1], 1.0), (holds[k - 1], -1.0)):
             rb.current(cap, force, 1.0)
             rb.current(cap, "close_grasper", gate * CAP_GATE_K)
             cap_level = (first_grip_n + CAP_MARGIN_N) / FORCE_SPAN_N + max(gate, 0.0) * CAP_GATE_K
             rb.neuron(cap, -cap_level, e_hi=CAP_RAMP_N / FORCE_SPAN_N)
+            for retry in retries:
+                rb.current(cap, retry, -grip_step_n / FORCE_SPAN_N)
+            rb.current(cap, retries[-1], -_OFF)
         for retry in retries:
             rb.current(grip, retry, -gain * grip_step_n / FORCE_SPAN_N)
             rb.current(lost[k - 1], retry, 0.5 * grip_step_n / FORCE_SPAN_N)
-            for cap in (overs[k - 1], holds[k - 1]):
-                rb.current(cap, retry, -grip_step_n / FORCE_SPAN_N)
-        for cap in (overs[k - 1], holds[k - 1]):
-            rb.current(cap, retries[-1], -_OFF)
     rb.current("stalled", "close_timer", 1.0)
     # A quarter timer step above STALL_LEVEL: the timer (k half steps of dt / close_time
     # from 0) never stops inside the ramp, so stalled is 0 or 1 and stall_done never half
