@@ -196,12 +196,19 @@ def _flag(condition: NDArray[np.bool_]) -> FloatArray:
 
 
 def regrasp_targets(
-    cols: Columns, th: Thresholds, first_n: float, step_n: float, cap_margin_n: float
+    cols: Columns,
+    th: Thresholds,
+    first_n: float,
+    step_n: float,
+    cap_margin_n: float,
+    hold_margin_n: float,
 ) -> Columns:
     """Desired activities of the ``regrasp`` neurons that are logic or thresholds, from
     their inputs by name (forces in newtons, every other input an activity; previous-step
     values under the neuron's own name: ``touched``, ``retry_j``, ``move_to_object``,
-    ``hold_watch``, ``close_watch``). ``th`` is unused (the attempts set the grip).
+    ``hold_watch``, ``close_watch``; ``grip`` as the transition layer reads it). ``th`` is
+    unused (the attempts set the grip). The grip detector also takes a pinch (two jaws)
+    once phase III has stalled, and a stall with a grip is no failure.
 
     ``retry_1 .. retry_{K-1}`` must all be given; the last one is the exhaustion latch.
     """
@@ -216,13 +223,16 @@ def regrasp_targets(
         force = cols[f"F{k}"]
         out[f"F{k}_grip"] = _flag(force > grip)
         over = np.where(last, 0.0, np.clip((force - grip - cap_margin_n) / 2.0, 0.0, 1.0))
+        hold = np.where(last, 0.0, np.clip((force - grip - hold_margin_n) / 2.0, 0.0, 1.0))
         out[f"F{k}_over"] = np.where(closing, over, 0.0)
-        out[f"F{k}_hold"] = np.where(closing, 0.0, over)
+        out[f"F{k}_hold"] = np.where(closing, 0.0, hold)
         out[f"F{k}_lost"] = _flag(force < grip / 2)
     out["lost"] = _flag(np.asarray(sum(out[f"F{k}_lost"] for k in (1, 2, 3)) >= 2))
+    gripping = sum(out[f"F{k}_grip"] for k in (1, 2, 3)) + _flag(on["stalled"])
+    out["grip"] = _flag(np.asarray(gripping >= 3))
     out.update(regrasp_inter_targets(cols))
     out["slip_done"] = _flag(on["hold_watch"] & on["lost"])
-    out["stall_done"] = _flag(on["close_watch"] & on["stalled"])
+    out["stall_done"] = _flag(on["close_watch"] & on["stalled"] & ~on["grip"])
     fresh = (on["slip_done"] | on["stall_done"]) & ~on["move_to_object"]
     below = np.ones_like(done, dtype=bool)
     for r in retries:

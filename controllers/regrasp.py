@@ -4,14 +4,15 @@ Built on the force-cap sample-and-hold jaw command (``controllers.grasp_modes``)
 closes at the closing speed until a jaw touches the object, steps back by the lead of the
 command over the muscle, squeezes slowly and holds from the grasp-to-lift hand-over on.
 Attempt ``a`` (1..K) hands over at the grip threshold ``T_a = first_grip + (a - 1) *
-grip_step`` on every jaw, each jaw capped at ``T_a + CAP_MARGIN_N`` but in the last
-attempt. An attempt fails when
+grip_step`` on every jaw (or on two once phase III has stalled: a pinch), each jaw capped
+at ``T_a + CAP_MARGIN_N`` while closing and ``T_a + HOLD_MARGIN_N`` once held, but in the
+last attempt. An attempt fails when
 
 - the grip is lost while lifting or moving (phases IV-V): two jaws fall below ``T_a / 2``
   (``slip_done``); the failure re-enters phase I, which ends only once no jaw touches, and
   the grasper reaches the object again; or
-- phase III runs out of time without the grip (``stall_done``, ``close_timer``): the
-  squeeze goes on at the next threshold, without reopening.
+- phase III runs out of time without the grip, not even two jaws (``stall_done``,
+  ``close_timer``): the squeeze goes on at the next threshold, without reopening.
 
 Either event advances the attempt counter, a thermometer code of latches
 ``retry_1 .. retry_{K-1}``; each latched retry raises every grip receptor's threshold and
@@ -32,7 +33,10 @@ LEAD_S = 2.5
 at a steady speed: the closure muscle's pressure lag (2 s inflation time constant) plus
 its rate limit. At the first touch the command steps back by closing speed * LEAD_S."""
 CAP_MARGIN_N = 1.5
-"""Attempt a caps every jaw at C_a = T_a + this (all but the last attempt)."""
+"""While closing (III), attempt a caps every jaw at T_a + this (all but the last attempt)."""
+HOLD_MARGIN_N = 3.0
+"""Once held (IV on), at T_a + this: a grip eased back to T_a + 1.5 N lifted heavy rigid
+objects but dropped them at phase V's first jolt (rigid sweep 95 % against 99 %)."""
 CAP_RAMP_N = 2.0
 """``F{k}_over`` rises from 0 to 1 over this many newtons above the cap."""
 CAP_GATE_K = 5.0
@@ -63,6 +67,9 @@ TOUCH_EDGE = {"b": -6.7, "self": -5.8, "close": 5.8, "contact": 5.8}
 _WATCH = {"b": -13.95, "early": 31.0, "late_g": 10.0, "late": -30.0}
 # Command AND detector literal (the transition layer's design).
 _AND = {"b": -34.85, "c": 23.375, "d": 25.5}
+_NOT_GRIP_E = -35.0
+"""NOT grip on stall_done: off once grip >= 0.4, where close_grasper_done (on from 0.45)
+has not yet begun; on with grip <= 0.1 and its two literals within 0.1 of on."""
 _NOT_TOUCHED = {"b": -8.975, "c": 22.45, "d": -24.5}
 _TWO_OF_3 = {"b": -10.0, "e": 8.0}
 """2-of-3 (grip, lost): off while the inputs sum to <= 1.25, on from 1.8 (two within 0.1 of on)."""
@@ -108,13 +115,15 @@ def regrasp_circuit(
         rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
         rb.current(lost[k - 1], force, -1.0)
         rb.neuron(lost[k - 1], 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
-        # over = clip((F_k + K c - K - C_a) / 2 N), hold = clip((F_k - K c - C_a) / 2 N) with
-        # c = close_grasper (previous step): the closing cap in III, the hold cap after it.
+        # over = clip((F_k + K c - K - T_a - 1.5 N) / 2 N), hold = clip((F_k - K c - T_a -
+        # 3 N) / 2 N) with c = close_grasper (previous step): the closing cap in III, the
+        # hold cap after it.
         # Each cap rises with the attempts' thresholds and is silent in the last attempt.
         for cap, gate in ((overs[k - 1], 1.0), (holds[k - 1], -1.0)):
             rb.current(cap, force, 1.0)
             rb.current(cap, "close_grasper", gate * CAP_GATE_K)
-            cap_level = (first_grip_n + CAP_MARGIN_N) / FORCE_SPAN_N + max(gate, 0.0) * CAP_GATE_K
+            margin = CAP_MARGIN_N if gate > 0 else HOLD_MARGIN_N
+            cap_level = (first_grip_n + margin) / FORCE_SPAN_N + max(gate, 0.0) * CAP_GATE_K
             rb.neuron(cap, -cap_level, e_hi=CAP_RAMP_N / FORCE_SPAN_N)
             for retry in retries:
                 rb.current(cap, retry, -grip_step_n / FORCE_SPAN_N)
@@ -129,9 +138,15 @@ def regrasp_circuit(
     level = STALL_LEVEL + 0.25 * DT_S / close_time_s
     rb.neuron("stalled", -level + _RAMP / 2, e_hi=_RAMP)
 
-    # The grip detector stays the paper's (every jaw above T_a); lost: two of the three
-    # jaws below T_a / 2 (the grip has let go).
-    db = extend(by["detector"], ["lost"], lost)
+    # grip: every jaw above T_a, or two once phase III has stalled (a pinch): ``stalled``
+    # joins the grip AND as a fourth input with the jaws' own synapse (their mean, for a
+    # trained detector), so three of the four suffice; lost: two of the three jaws below
+    # T_a / 2 (the grip has let go).
+    db = extend(by["detector"], ["lost"], [*lost, "stalled"])
+    row = db.neurons.index("grip")
+    jaw_cols = [db.inputs.index(f"F{k}_grip") for k in (1, 2, 3)]
+    col = db.inputs.index("stalled")
+    db.V[row, col], db.W[row, col] = db.V[row, jaw_cols].mean(), db.W[row, jaw_cols].mean()
     for k in (1, 2, 3):
         db.synapse("lost", lost[k - 1], 1.0, _TWO_OF_3["e"])
     db.neuron("lost", _TWO_OF_3["b"])
@@ -155,6 +170,8 @@ def regrasp_circuit(
 
     tb = extend(by["transition"], ["slip_done", "stall_done"],
                 ["hold_watch", "close_watch", "lost", "stalled", "F_contact"])  # fmt: skip
+    # A stall with a pinch hands over to lift (grip), so it is no failure.
+    tb.synapse("stall_done", "grip", 1.0, _NOT_GRIP_E)
     # Phase I is done only once no jaw touches: a failed attempt reopens before it retries.
     tb.synapse("move_to_object_done", "F_contact", 1.0, _KILL)
     for name, watch, det in (("slip_done", "hold_watch", "lost"),

@@ -2,12 +2,12 @@
 
 Statement (docs/controller.md, "regrasp"): attempt a = 1 + (latched retries) grips at
 T_a = first + (a - 1) step on every jaw, counts the grip lost when two jaws fall below
-T_a / 2 and opens the command while a jaw is above T_a + 1.5 N (but in the last attempt);
-the cap opens the command fast in III and slowly once it is held (IV on);
+T_a / 2 and opens the command while a jaw is above T_a + 1.5 N in III (fast) and above
+T_a + 3 N once it is held (IV on, slowly), but in the last attempt;
 phase III closes at the closing speed until the first touch, steps back by the lead, then
 squeezes slowly; a loss in IV-V re-enters phase I (done only once no jaw touches) and
-latches one more retry; phase III beyond its time limit latches one more retry and
-squeezes on.
+latches one more retry; phase III beyond its time limit hands over to lift if two jaws
+grip (a pinch), and otherwise latches one more retry and squeezes on.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from controllers.encoding import Thresholds
 from controllers.grasp_modes import GraspMode
 from controllers.grasper_design import COMMANDS, PHASES
 from controllers.layer_targets import regrasp_targets
-from controllers.regrasp import CAP_MARGIN_N
+from controllers.regrasp import CAP_MARGIN_N, HOLD_MARGIN_N
 from controllers.scripted import run_pick_and_place
 from tests.controllers.mode_circuits import encoded_forces, evaluate, mode_layers
 
@@ -78,7 +78,7 @@ def test_cap_receptors_grade_the_force_above_the_cap_until_the_last_attempt(
     """F_k_over while close_grasper was on (III), F_k_hold once it is off (the held grip)."""
     acting, silent = ("F1_over", "F1_hold") if closing else ("F1_hold", "F1_over")
     for count in (0, 1, 2, 3):
-        cap = 3.0 + 4.0 * count + CAP_MARGIN_N
+        cap = 3.0 + 4.0 * count + (1.5 if closing else 3.0)
         for f in np.linspace(0.0, 25.0, 501):
             inputs = encoded_forces((f, 0.0, 0.0)) | _retries(count)
             rec = evaluate(LAYERS["receptor"], inputs | {"close_grasper": closing})
@@ -120,11 +120,27 @@ def test_watch_rush_and_failure_events_are_their_logic() -> None:
             assert out["hold_watch"] == float(holding and last < 0.1), (phase, last)
             closing = phase == "close_grasper"
             assert out["close_watch"] == float(closing and last < 0.1), (phase, last)
-    for watch, det in itertools.product(EDGE, EDGE):
-        out = evaluate(trans, {"hold_watch": watch, "lost": det,
+    for watch, det, grip in itertools.product(EDGE, EDGE, EDGE):
+        out = evaluate(trans, {"hold_watch": watch, "lost": det, "grip": grip,
                                "close_watch": watch, "stalled": det})  # fmt: skip
         expected = float(watch > 0.5 and det > 0.5)
-        assert out["slip_done"] == expected and out["stall_done"] == expected
+        assert out["slip_done"] == expected, (watch, det, grip)
+        assert out["stall_done"] == float(expected and grip < 0.5), (watch, det, grip)
+
+
+def test_grip_detector_takes_a_pinch_once_phase_three_has_stalled() -> None:
+    """grip = all three F_k_grip, or two of them with ``stalled``; a stall that finds a
+    grip hands over to lift and is no failure (no close_grasper_done at half a grip)."""
+    detector, trans = LAYERS["detector"], LAYERS["transition"]
+    for *grips, stalled in itertools.product(EDGE, repeat=4):
+        inputs = {f"F{k}_grip": v for k, v in enumerate(grips, start=1)} | {"stalled": stalled}
+        jaws = sum(v > 0.5 for v in grips)
+        expected = float(jaws == 3 or (jaws == 2 and stalled > 0.5))
+        assert evaluate(detector, inputs)["grip"] == expected, (grips, stalled)
+    for grip in np.linspace(0.0, 1.0, 101):
+        out = evaluate(trans, {"close_grasper": 1.0, "close_watch": 1.0, "stalled": 1.0,
+                               "grip": grip})  # fmt: skip
+        assert out["stall_done"] * out["close_grasper_done"] == 0.0, grip
 
 
 def test_a_slip_re_enters_phase_one_and_silences_the_grasp_phases() -> None:
@@ -244,11 +260,12 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
     rng = np.random.default_rng(3)
     logic = ["close_grasper", "lift_object", "move_to_target", "reach_target", "touched",
              "F_contact", "hold_watch", "close_watch", "lost", "stalled", "move_to_object",
-             "slip_done", "stall_done"]  # fmt: skip
+             "slip_done", "stall_done", "grip"]  # fmt: skip
     checked = 0
     for _ in range(600):
         cols = {n: float(rng.random() < 0.5) for n in logic}
         cols["stall_done"] *= 1.0 - cols["slip_done"]
+        cols["close_timer"] = cols["stalled"]  # the receptor layer reads stalled from it
         count = int(rng.integers(0, 4))
         cols |= _retries(count)
         grip = 3.0 + 4.0 * count
@@ -257,7 +274,7 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
             continue
         cols |= {f"F{k}": float(forces[k - 1]) for k in (1, 2, 3)}
         targets = regrasp_targets(
-            {k: np.array(v) for k, v in cols.items()}, Thresholds(), 3.0, 4.0, CAP_MARGIN_N
+            {k: np.array(v) for k, v in cols.items()}, Thresholds(), 3.0, 4.0, CAP_MARGIN_N, HOLD_MARGIN_N
         )
         values = cols | encoded_forces(tuple(forces))
         receptors = evaluate(LAYERS["receptor"], values)

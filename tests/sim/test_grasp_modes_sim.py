@@ -24,13 +24,16 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 FRAGILE_SEED = 1878776328
 """A 565 g sphere, crush force 19.4 N, of ``--sweep --fragile --seed 0``."""
-RETRIED_SEED = 336614359
-"""A 166 g sphere the first attempts of ``regrasp`` fail to hold (``--sweep --seed 0``)
-without centring (with it the first attempt holds it: tests/controllers/
-test_grasp_modes_centring_sim.py)."""
+SECOND_SEED = 336614359
+"""The second task of ``--sweep --seed 0``: a 166 g sphere 0.9 mm off the grasper's axis."""
+RETRIED_SEED = 463854238
+"""A 358 g box of ``--sweep --seed 0`` that regrasp's first attempt does not hold."""
 HEAVY_SEED = 1039430863
 """A 931 g sphere (friction 0.98) of ``--sweep --seed 0``: m g / (3 mu) = 3.1 N, about the
 first attempt's 3 N threshold, so its light first grip lifts it only just."""
+PINCHED_SEED = 1938320930
+"""A box of ``--sweep --seed 0`` that two jaws pinch while the third stays short, even at
+the last attempt's 15 N (a phase-III timeout before the pinch hand-over)."""
 RETRIES = retry_names(GraspMode("regrasp").max_attempts)
 
 
@@ -84,7 +87,7 @@ async def test_regrasp_protects_a_fragile_object_the_original_crushes() -> None:
 
 async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> None:
     task = random_task(RETRIED_SEED)
-    result = await _run(task, GraspMode("regrasp", centring_gain_mm_n_s=0.0))
+    result = await _run(task, GraspMode("regrasp"))
     assert result.success, result.reason
     assert result.attempts >= 2
     phases = [p.phase for p in result.phases]
@@ -93,16 +96,33 @@ async def test_regrasp_retries_with_a_firmer_grip_after_a_failed_attempt() -> No
 
 
 async def test_regrasp_carries_the_heavy_sphere_its_first_grip_lifts() -> None:
-    """The hold cap keeps the held grip between T_a and its cap through phase V's jolt (the
-    closing cap, acting after the hand-over too, pulled it back to 3.1 N and dropped it)."""
+    """The hold cap (T_a + 3 N = 6 N) keeps the held grip above T_a through phase V's jolt
+    (the closing cap, acting after the hand-over too, pulled it back to 3.1 N and dropped
+    it) and below the cap but for the muscle's overshoot."""
     result = await _run(random_task(HEAVY_SEED), GraspMode("regrasp"))
     assert result.success, result.reason
     assert result.attempts == 1
     held = [s.jaw_forces for s in result.steps if s.phase in (4, 5, 6)]
     assert min(min(f) for f in held[5:]) > 3.3
-    assert max(max(f) for f in held) < 5.5
+    assert max(max(f) for f in held) < 7.0
     carried = [s.jaw_forces for s in result.steps if s.phase == 5]
     assert min(min(f) for f in carried) > 3.5
+
+
+async def test_regrasp_lifts_a_pinched_box_once_phase_three_stalls() -> None:
+    """Two jaws grip and the third is short: at the stall the grip detector takes the pinch
+    and hands over to lift (``stall_done`` stays silent), and the box is placed."""
+    task = random_task(PINCHED_SEED)
+    assert task.object.shape == "box"
+    result = await _run(task, GraspMode("regrasp"))
+    assert result.success, result.reason
+    steps = result.steps
+    k = next(k for k in range(1, len(steps)) if steps[k].phase == 4 and steps[k - 1].phase == 3)
+    grip = 3.0 + 3.0 * (result.attempts - 1)
+    forces = sorted(steps[k].jaw_forces)
+    assert forces[0] < grip < forces[1], forces
+    assert steps[k].activities["stalled"] == 1.0
+    assert steps[k].activities["stall_done"] == 0.0
 
 
 async def test_force_cap_holds_the_jaw_command_from_the_hand_over_to_release() -> None:
@@ -185,9 +205,9 @@ def test_compare_modes_runs_every_mode_on_the_same_tasks_and_plots(tmp_path: Pat
 
 
 def test_a_regrasp_sweep_reports_the_grasp_attempts() -> None:
-    mode = GraspMode("regrasp", centring_gain_mm_n_s=0.0)  # RETRIED_SEED needs a retry
+    mode = GraspMode("regrasp", close_time_s=5.0)  # 5 s per threshold: both tasks stall
     result = run_sweep(2, seed=0, workers=1, grasp_mode=mode)
-    assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, RETRIED_SEED]
+    assert [e["seed"] for e in result.episodes] == [FRAGILE_SEED, SECOND_SEED]
     attempts = [e["grasp_attempts"] for e in result.episodes]
     assert attempts[0] >= 1 and attempts[1] >= 2
     assert result.summary()["attempts_mean"] == sum(attempts) / 2
