@@ -273,9 +273,8 @@ def test_circuit_meets_the_training_targets_of_layer_targets() -> None:
         if np.any(np.abs(np.subtract.outer(forces, [grip, grip / 2])) < 0.15):
             continue
         cols |= {f"F{k}": float(forces[k - 1]) for k in (1, 2, 3)}
-        targets = regrasp_targets(
-            {k: np.array(v) for k, v in cols.items()}, Thresholds(), 3.0, 4.0, CAP_MARGIN_N, HOLD_MARGIN_N
-        )
+        arrays = {k: np.array(v) for k, v in cols.items()}
+        targets = regrasp_targets(arrays, Thresholds(), 3.0, 4.0, CAP_MARGIN_N, HOLD_MARGIN_N)
         values = cols | encoded_forces(tuple(forces))
         receptors = evaluate(LAYERS["receptor"], values)
         for layer in ("receptor", "detector", "inter", "transition", "command"):
