@@ -115,14 +115,14 @@ def regrasp_circuit(
         rb.b[row] += gain * (grip_n - first_grip_n) / FORCE_SPAN_N
         rb.current(lost[k - 1], force, -1.0)
         rb.neuron(lost[k - 1], 0.5 * first_grip_n / FORCE_SPAN_N + grip_w / 2, e_hi=grip_w)
-        # over = clip((F_k + K c - K - T_a - 1.5 N) / 2 N), hold = clip((F_k - K c - T_a -
-        # 3 N) / 2 N) with c = close_grasper (previous step): the closing cap in III, the
-        # hold cap after it.
-        # Each cap rises with the attempts' thresholds and is silent in the last attempt.
-        for cap, gate in ((overs[k - 1], 1.0), (holds[k - 1], -1.0)):
+        # over = clip((F_k + K c - K - T_a - CAP_MARGIN_N) / 2 N), hold = clip((F_k - K c -
+        # T_a - HOLD_MARGIN_N) / 2 N) with c = close_grasper (previous step): the closing
+        # cap in III, the hold cap after it. Each cap rises with the attempts' thresholds
+        # and is silent in the last attempt.
+        caps = ((overs[k - 1], 1.0, CAP_MARGIN_N), (holds[k - 1], -1.0, HOLD_MARGIN_N))
+        for cap, gate, margin in caps:
             rb.current(cap, force, 1.0)
             rb.current(cap, "close_grasper", gate * CAP_GATE_K)
-            margin = CAP_MARGIN_N if gate > 0 else HOLD_MARGIN_N
             cap_level = (first_grip_n + margin) / FORCE_SPAN_N + max(gate, 0.0) * CAP_GATE_K
             rb.neuron(cap, -cap_level, e_hi=CAP_RAMP_N / FORCE_SPAN_N)
             for retry in retries:

@@ -112,13 +112,13 @@ async def test_regrasp_carries_the_heavy_sphere_its_first_grip_lifts() -> None:
 async def test_regrasp_lifts_a_pinched_box_once_phase_three_stalls() -> None:
     """Two jaws grip and the third is short: at the stall the grip detector takes the pinch
     and hands over to lift (``stall_done`` stays silent), and the box is placed."""
-    task = random_task(PINCHED_SEED)
+    task, mode = random_task(PINCHED_SEED), GraspMode("regrasp")
     assert task.object.shape == "box"
-    result = await _run(task, GraspMode("regrasp"))
+    result = await _run(task, mode)
     assert result.success, result.reason
     steps = result.steps
     k = next(k for k in range(1, len(steps)) if steps[k].phase == 4 and steps[k - 1].phase == 3)
-    grip = 3.0 + 3.0 * (result.attempts - 1)
+    grip = mode.grip_thresholds_n(15.0)[result.attempts - 1]
     forces = sorted(steps[k].jaw_forces)
     assert forces[0] < grip < forces[1], forces
     assert steps[k].activities["stalled"] == 1.0
