@@ -80,9 +80,9 @@ _CLEAR_G = 1e6
 """Shunt of close_timer while move_to_object is on: it keeps at most 1e-5 of its value."""
 _JAW_TAU_S = MOTOR_TAU_S[3]
 _RE_ENTERED = ("close_grasper", "lift_object", "move_to_target", "reach_target")
+"""Phases silenced when a failed attempt re-enters phase I (move_to_object)."""
 _HELD = ("lift_object", "move_to_target")
 """Phases in which a lost grip is a slip (in reach_target the target takes the weight)."""
-"""Phases silenced when a failed attempt re-enters phase I (move_to_object)."""
 
 
 def retry_names(max_attempts: int) -> list[str]:
