@@ -8,8 +8,12 @@ from controllers.network import Layer, LayerBuilder
 
 
 def extend(layer: Layer, neurons: Sequence[str] = (), inputs: Sequence[str] = ()) -> LayerBuilder:
-    """A builder holding ``layer``'s parameters with extra (empty) neurons and inputs."""
-    lb = LayerBuilder(layer.name, [*layer.neurons, *neurons], [*layer.inputs, *inputs])
+    """A builder holding ``layer``'s parameters with extra (empty) neurons and inputs.
+
+    An input the layer already reads keeps its one column: the runtime places every input
+    by name, so a second column of the same name would silently replace the first's."""
+    new_inputs = [name for name in dict.fromkeys(inputs) if name not in layer.inputs]
+    lb = LayerBuilder(layer.name, [*layer.neurons, *neurons], [*layer.inputs, *new_inputs])
     n, m = layer.n, len(layer.inputs)
     lb.W[:n, :m], lb.V[:n, :m] = layer.W, layer.V
     lb.b[:n], lb.tau[:n] = layer.b, layer.tau

@@ -35,6 +35,10 @@ class Layer:
 
     def __post_init__(self) -> None:
         n, m = len(self.neurons), len(self.inputs)
+        for label, names in (("neuron", self.neurons), ("input", self.inputs)):
+            twice = sorted({x for x in names if names.count(x) > 1})
+            if twice:
+                raise ParameterError(f"layer {self.name}: {label} names listed twice: {twice}")
         if self.mask.size == 0:
             self.mask = (self.W != 0) | (self.V != 0)
         for label, arr, shape in (

@@ -6,11 +6,15 @@ The specification is restated here in plain numbers, independent of the conducta
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from controllers import GrasperController, ParameterError
 from controllers.grasp_modes import GraspMode, mode_from_options
+from controllers.mode_layers import extend
+from controllers.network import LayerBuilder
 from controllers.scripted import run_pick_and_place
 from controllers.weights_io import DEFAULT_WEIGHTS, load_layers
 from tests.controllers.mode_circuits import encoded_forces, evaluate, mode_layers
@@ -26,6 +30,28 @@ def test_original_mode_is_the_shipped_network_bit_for_bit() -> None:
             assert a.neurons == b.neurons and a.inputs == b.inputs
             for f in ("tau", "b", "W", "V", "E_lo", "E_hi", "mask"):
                 assert np.array_equal(getattr(a, f), getattr(b, f)), (a.name, f)
+
+
+def test_extending_a_layer_with_an_input_it_reads_keeps_one_column() -> None:
+    """The runtime places inputs by name (the last column of a name would win), so a mode
+    that adds an input the layer already reads must write into that input's column."""
+    motor = {layer.name: layer for layer in load_layers(DEFAULT_WEIGHTS)[0]}["motor"]
+    reads = motor.inputs[0]
+    lb = extend(motor, ["extra"], [reads, "new_input", "new_input"])
+    assert lb.inputs == (*motor.inputs, "new_input")
+    lb.synapse("extra", reads, 2.0, -1.0)
+    built = lb.build()
+    assert built.V[-1, 0] == 2.0 and built.W[-1, 0] == -2.0
+    assert np.array_equal(built.W[: motor.n, : len(motor.inputs)], motor.W)
+
+
+def test_a_layer_that_names_an_input_or_a_neuron_twice_is_refused() -> None:
+    motor = {layer.name: layer for layer in load_layers(DEFAULT_WEIGHTS)[0]}["motor"]
+    twice = LayerBuilder("twice", ["a"], ["x", "y", "x"])
+    with pytest.raises(ParameterError, match=r"layer twice: input names listed twice: \['x'\]"):
+        twice.build()
+    with pytest.raises(ParameterError, match="neuron names listed twice"):
+        replace(motor, neurons=(motor.neurons[0],) * motor.n)
 
 
 @pytest.mark.parametrize("gain", [0.25, 1.0, 4.0])
