@@ -129,6 +129,12 @@ class PneumaticRegulator:
         self._latched: str | None = None
         self._decoded = 0
         """Frames decoded on this connection (any: a device that sends none is no regulator)."""
+        self._owed = 0
+        """Replies still due to frames whose transaction was cancelled while it waited (a
+        send racing a failed gantry move): the regulator answers every frame in order, so
+        the next transaction skips that many before it takes one as its own. Without it, a
+        stop's vent was "confirmed" by the cancelled frame's late reply while the vent
+        itself had not been executed yet."""
         self.messages: list[str] = []
         """Text frames the regulator sent (its ready banner, diagnostics)."""
         self.stats = {"retries": 0, "invalid_readings": 0}
@@ -162,6 +168,7 @@ class PneumaticRegulator:
             )
             self._failure = None
             self._decoded = 0
+            self._owed = 0
             self._failed.clear()
             self._reader = asyncio.create_task(
                 self._read_loop(), name=f"regulator-reader {self.port}"
@@ -300,13 +307,18 @@ class PneumaticRegulator:
                 self.stats["retries"] += 1
             while not self._frames.empty():
                 self._frames.get_nowait()
+                self._owed = max(0, self._owed - 1)
             assert self._stream is not None
             try:
                 self._stream.write(frame)
             except NotConnected as exc:
                 self._failure = NotConnected(f"the regulator on {self.port} disconnected: {exc}")
                 raise self._failure from exc
-            reply = await self._next_frame()
+            try:
+                reply = await self._own_reply()
+            except asyncio.CancelledError:
+                self._owed += 1  # this frame's reply is still due
+                raise
             if reply is None:
                 continue
             invalid = self._invalid(reply)
@@ -322,6 +334,15 @@ class PneumaticRegulator:
             f"regulator dropout: the regulator on {self.port} sent no frame in"
             f" {(self.retries + 1) * self.reply_timeout_s:.1f} s ({self.retries + 1} attempts)"
         )
+
+    async def _own_reply(self) -> PressureFrame | None:
+        """The reply to the frame just written: the replies still owed come first."""
+        while self._owed:
+            if await self._next_frame() is None:
+                self._owed = 0  # lost; the caller retries, and any reply confirms its frame
+                return None
+            self._owed -= 1
+        return await self._next_frame()
 
     async def _next_frame(self) -> PressureFrame | None:
         get = asyncio.ensure_future(self._frames.get())

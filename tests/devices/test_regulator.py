@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
+import os
+import tty
 
 import pytest
 
 from devices.errors import NotConnected, PneumaticFault, PreparationFailed, SafetyLimitExceeded
 from devices.regulator.driver import PneumaticRegulator
-from devices.regulator.protocol import JAWS, Action, Port, encode_command, make_command
+from devices.regulator.protocol import (
+    JAWS,
+    Action,
+    Port,
+    encode_command,
+    encode_pressures,
+    make_command,
+)
 from devices.virtual_hardware import VirtualHardware
 
 
@@ -118,3 +128,45 @@ async def test_disconnect_is_not_connected(
     await asyncio.sleep(0.1)
     with pytest.raises(NotConnected, match="disconnected"):
         await regulator.read()
+
+
+async def _frames_from(master: int, count: int) -> bytes:
+    """Read what the host wrote until ``count`` command frames (each ends in ``!<``) came."""
+    data = b""
+    while data.count(b"!<") < count:
+        with contextlib.suppress(BlockingIOError):
+            data += os.read(master, 64)
+        await asyncio.sleep(0.002)
+    return data
+
+
+async def test_a_cancelled_transactions_late_reply_does_not_confirm_the_next_frame() -> None:
+    """A send cancelled while it waits (a rig send whose gantry move failed) leaves its
+    reply in flight. The next send, the stop's vent, must wait for its own reply: this
+    peer answers the cancelled frame only after the vent has been written."""
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    regulator = PneumaticRegulator(os.ttyname(slave), reply_timeout_s=2.0, retries=0)
+    reply = encode_pressures((0.0, 0.0, 0.0, 0.0))
+    try:
+        connecting = asyncio.create_task(regulator.connect(banner_s=0.0))
+        await _frames_from(master, 1)
+        os.write(master, reply)
+        await connecting
+        waiting = asyncio.create_task(regulator.read())
+        await _frames_from(master, 1)
+        waiting.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await waiting
+        venting = asyncio.create_task(regulator.vent([Port.MUSCLE]))
+        assert b"!<" in await _frames_from(master, 1)
+        os.write(master, reply)  # the cancelled read's reply, late
+        await asyncio.sleep(0.2)
+        assert not venting.done()
+        os.write(master, reply)  # the vent's own
+        await asyncio.wait_for(venting, 2.0)
+    finally:
+        await regulator.close()
+        os.close(master)
+        os.close(slave)
