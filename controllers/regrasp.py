@@ -105,8 +105,8 @@ def regrasp_circuit(
     overs = ["F1_over", "F2_over", "F3_over"]
     holds = ["F1_hold", "F2_hold", "F3_hold"]
     lost = ["F1_lost", "F2_lost", "F3_lost"]
-    # The receptor layer reads close_grasper already (centring's gate, added before).
-    rb = extend(by["receptor"], [*lost, *overs, *holds, "stalled"], [*retries, "close_timer"])
+    rb = extend(by["receptor"], [*lost, *overs, *holds, "stalled"],
+                [*retries, "close_timer", "close_grasper"])  # fmt: skip
     grip_w = GRIP_RAMP_N / FORCE_SPAN_N
     for k in (1, 2, 3):
         grip, force = f"F{k}_grip", f"F{k}"
